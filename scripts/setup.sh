@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# Idempotent setup: .venv with pinned packages, then a colcon merge-install build.
+# A second run with nothing changed only compares two hashes (< 10 s).
+#   PYTHON=/path/to/python3.11 ./scripts/setup.sh   picks the interpreter
+#   HCS_FORCE_BUILD=1 ./scripts/setup.sh            rebuilds the workspace
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$ROOT"
+PY="${PYTHON:-python3}"
+
+die() { echo "setup.sh: $*" >&2; exit 1; }
+command -v "$PY" >/dev/null || die "'$PY' not found; install Python >= 3.11 or set PYTHON="
+"$PY" -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else 1)' \
+  || die "$("$PY" -V 2>&1) is too old: the ROS 2 Jazzy wheels need Python >= 3.11 (cp311/cp312); set PYTHON="
+"$PY" -c 'import sys; sys.exit(0 if sys.version_info < (3, 13) else 1)' \
+  || die "$("$PY" -V 2>&1): the ROS 2 Jazzy wheels exist for cp311 and cp312 only; set PYTHON="
+command -v cmake >/dev/null || die "cmake is missing (apt-get install cmake): hcs_msgs is built with it"
+command -v gcc >/dev/null && command -v g++ >/dev/null || die "gcc/g++ are missing (apt-get install build-essential): rosidl compiles C/C++ type support"
+
+# Serialise concurrent setups (tests and demos may start one at the same time).
+exec 8>"$ROOT/.setup.lock"
+flock 8
+
+hash_of() { cat "$@" 2>/dev/null | sha256sum | cut -c1-16; }
+
+# 1. venv + pinned packages
+req_hash=$(hash_of requirements.txt constraints.txt; "$PY" -V 2>&1)
+if [ ! -x .venv/bin/python ]; then
+  echo "setup.sh: creating .venv with $("$PY" -V 2>&1)"
+  "$PY" -m venv .venv
+fi
+if [ "$(cat .venv/.hcs-req-hash 2>/dev/null)" != "$req_hash" ]; then
+  echo "setup.sh: installing pinned requirements (first run: ~1-2 min)"
+  .venv/bin/python -m pip install -q --disable-pip-version-check \
+    -r requirements.txt -c constraints.txt 2>&1 \
+    | { grep -vE "^WARNING: Location 'file://.*is ignored" || true; }
+  [ "${PIPESTATUS[0]}" = 0 ] || die "pip install failed"
+  echo "$req_hash" > .venv/.hcs-req-hash
+  rm -f install/.hcs-build-hash
+fi
+
+# 2. colcon build (merge install, symlinked Python sources: code edits need no rebuild)
+build_inputs=$(find src -name package.xml -o -name setup.py -o -name setup.cfg \
+  -o -name CMakeLists.txt -o -name '*.msg' -o -name '*.srv' | sort)
+# shellcheck disable=SC2086
+build_hash=$(hash_of $build_inputs; echo "$build_inputs")
+if [ "${HCS_FORCE_BUILD:-0}" = 1 ] || [ ! -f install/setup.bash ] \
+   || [ "$(cat install/.hcs-build-hash 2>/dev/null)" != "$build_hash" ]; then
+  echo "setup.sh: building the workspace with colcon"
+  (
+    # shellcheck disable=SC1091
+    . .venv/bin/activate
+    export AMENT_PREFIX_PATH="$VIRTUAL_ENV"
+    export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+    colcon --log-base log build --base-paths src --merge-install --symlink-install \
+      --event-handlers console_cohesion- summary+ \
+      --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$ROOT/.venv/bin/python" \
+      > log/colcon-build.txt 2>&1 || { tail -n 60 log/colcon-build.txt >&2; die "colcon build failed (full log: log/colcon-build.txt)"; }
+  )
+  echo "$build_hash" > install/.hcs-build-hash
+fi
+echo "setup.sh: ready ($(.venv/bin/python -V), install/ built)"

@@ -1,0 +1,1 @@
+"""Shared ROS-free cores of hcs: CAN codec over the DBC, metrics, config validation, ROS helpers."""

@@ -1,0 +1,1 @@
+"""Heave-compensation PID controller, safety state machine and CAN drivers."""

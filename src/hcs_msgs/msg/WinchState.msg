@@ -1,0 +1,14 @@
+# Winch and sensor state, as decoded by winch_sensor_driver. SI, z up.
+std_msgs/Header header
+float64 drum_speed_radps
+float64 rope_length_m
+# positive paying out (payload going down relative to the crane tip)
+float64 rope_speed_mps
+# payload-to-target-deck vertical velocity as the sensor measures it
+# (payload_vz - deck_vz; lowering at 0.3 m/s relative is -0.3)
+float64 relative_velocity_mps
+float64 load_pressure_pa
+float64 supply_pressure_pa
+bool valid
+# raw status bits of the sensors; 0 = OK
+uint8 status
