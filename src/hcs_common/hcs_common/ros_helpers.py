@@ -1,0 +1,202 @@
+"""Small rclpy helpers shared by every hcs node (the only hcs_common module that
+imports rclpy). Parameters have no defaults in code: their values come from the
+node's YAML in config/ (one source of truth); code holds types, ranges, docs."""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from typing import Callable, Iterable
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+OK = DiagnosticStatus.OK
+WARN = DiagnosticStatus.WARN
+ERROR = DiagnosticStatus.ERROR
+STALE = DiagnosticStatus.STALE
+
+_TYPES = {
+    'double': Parameter.Type.DOUBLE,
+    'int': Parameter.Type.INTEGER,
+    'bool': Parameter.Type.BOOL,
+    'string': Parameter.Type.STRING,
+    'double_array': Parameter.Type.DOUBLE_ARRAY,
+    'int_array': Parameter.Type.INTEGER_ARRAY,
+    'string_array': Parameter.Type.STRING_ARRAY,
+}
+
+
+class ParameterConfigError(RuntimeError):
+    pass
+
+
+@dataclass
+class ParamSpec:
+    name: str
+    kind: str  # one of _TYPES
+    description: str
+    min: float | None = None
+    max: float | None = None
+    read_only: bool = False
+    # used only when the params file does not set it; None = required in YAML
+    fallback: object = None
+
+
+def _descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    d = ParameterDescriptor(name=spec.name, type=_TYPES[spec.kind].value,
+                            description=spec.description, read_only=spec.read_only)
+    if spec.min is not None or spec.max is not None:
+        lo = spec.min if spec.min is not None else -sys.float_info.max
+        hi = spec.max if spec.max is not None else sys.float_info.max
+        if spec.kind == 'double':
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
+        elif spec.kind == 'int':
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+    return d
+
+
+def declare_parameters(node, specs: Iterable[ParamSpec]) -> dict:
+    """Declare typed, ranged parameters; their values must come from the YAML.
+
+    Raises ParameterConfigError naming every missing or invalid parameter."""
+    values, missing, bad = {}, [], []
+    for spec in specs:
+        desc = _descriptor(spec)
+        try:
+            p = node.declare_parameter(spec.name, _TYPES[spec.kind], desc)
+        except Exception as exc:  # out-of-range or wrongly typed override
+            bad.append(f'{spec.name}: {exc}')
+            continue
+        value = p.value
+        if value is None:
+            if spec.fallback is None:
+                missing.append(spec.name)
+                continue
+            value = spec.fallback
+            node.set_parameters([Parameter(spec.name, _TYPES[spec.kind], value)])
+        problem = check_value(spec, value)
+        if problem:
+            bad.append(f'{spec.name}: {problem}')
+            continue
+        values[spec.name] = value
+    if missing or bad:
+        parts = []
+        if missing:
+            parts.append('missing from the params file: ' + ', '.join(missing))
+        if bad:
+            parts.append('invalid: ' + '; '.join(bad))
+        raise ParameterConfigError(f'{node.get_name()}: ' + ' | '.join(parts))
+    return values
+
+
+def check_value(spec: ParamSpec, value) -> str | None:
+    """Why `value` is not acceptable for `spec` (None when it is)."""
+    if spec.kind == 'double':
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            return f'expected a number, got {value!r}'
+        if not math.isfinite(value):
+            return f'must be finite, got {value}'
+    if spec.kind in ('double', 'int'):
+        if spec.min is not None and value < spec.min:
+            return f'{value} is below the minimum {spec.min}'
+        if spec.max is not None and value > spec.max:
+            return f'{value} is above the maximum {spec.max}'
+    if spec.kind == 'double_array':
+        if any(not math.isfinite(v) for v in value):
+            return 'all elements must be finite'
+    return None
+
+
+def finite_guard(specs: Iterable[ParamSpec]) -> Callable:
+    """An on-set-parameters callback rejecting NaN/inf and out-of-range values
+    (rclpy's range check lets NaN through)."""
+    by_name = {s.name: s for s in specs}
+
+    def _cb(params):
+        for p in params:
+            spec = by_name.get(p.name)
+            if spec is None:
+                continue
+            problem = check_value(spec, p.value)
+            if problem:
+                return SetParametersResult(successful=False, reason=f'{p.name}: {problem}')
+        return SetParametersResult(successful=True)
+    return _cb
+
+
+def now_msg(node):
+    return node.get_clock().now().to_msg()
+
+
+def diag_status(name: str, level: int, message: str, values: dict | None = None,
+                hardware_id: str = '') -> DiagnosticStatus:
+    st = DiagnosticStatus(level=bytes([level]) if isinstance(level, int) else level,
+                          name=name, message=message, hardware_id=hardware_id)
+    st.values = [KeyValue(key=str(k), value=_text(v)) for k, v in (values or {}).items()]
+    return st
+
+
+def _text(v) -> str:
+    if isinstance(v, float):
+        return f'{v:.6g}'
+    return str(v)
+
+
+class DiagnosticsPublisher:
+    """Publishes what `collect()` returns (a list of DiagnosticStatus) on
+    /diagnostics every period_s, and on demand with publish_now()."""
+
+    def __init__(self, node, collect: Callable[[], list], period_s: float = 1.0):
+        self._node = node
+        self._collect = collect
+        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._timer = node.create_timer(period_s, self.publish_now)
+
+    def publish_now(self):
+        arr = DiagnosticArray()
+        arr.header.stamp = now_msg(self._node)
+        try:
+            arr.status = list(self._collect())
+        except Exception as exc:  # diagnostics must never kill a node
+            arr.status = [diag_status(self._node.get_name(), ERROR, f'diagnostics failed: {exc}')]
+        self._pub.publish(arr)
+
+
+def run_nodes(factories: list[Callable[[], object]], args=None, executor_cls=SingleThreadedExecutor) -> int:
+    """rclpy.init, build the nodes, spin them on one executor, shut down cleanly.
+
+    SIGINT/SIGTERM end the spin without a traceback. A ParameterConfigError or a
+    config error raised by a factory prints one clear line and returns 2."""
+    rclpy.init(args=args)
+    nodes = []
+    rc = 0
+    try:
+        try:
+            for make in factories:
+                nodes.append(make())
+        except (ParameterConfigError, ValueError, FileNotFoundError) as exc:
+            print(f'[hcs] configuration error: {exc}', file=sys.stderr, flush=True)
+            return 2
+        executor = executor_cls()
+        for n in nodes:
+            executor.add_node(n)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        for n in nodes:
+            closer = getattr(n, 'close', None)
+            try:
+                if closer:
+                    closer()
+                n.destroy_node()
+            except Exception:  # noqa: BLE001 - shutting down anyway
+                pass
+        if rclpy.ok():
+            rclpy.shutdown()
+    return rc
