@@ -1,0 +1,30 @@
+import can
+import pytest
+
+from hcs_common.can_bus import BusConfigError, SupervisedBus, open_bus
+
+
+def test_unknown_interface_is_clear():
+    with pytest.raises(BusConfigError, match="unknown CAN interface 'vcanz'"):
+        SupervisedBus('vcanz', 'x')
+    with pytest.raises(BusConfigError, match='off this machine'):
+        open_bus('udp_multicast', '239.0.0.1')
+
+
+def test_virtual_roundtrip_and_reconnect():
+    a = SupervisedBus('virtual', 'hcs_test_bus', reconnect_backoff_s=0.0)
+    b = SupervisedBus('virtual', 'hcs_test_bus', reconnect_backoff_s=0.0)
+    try:
+        assert a.send(can.Message(arbitration_id=0x10, data=b'\x01', is_extended_id=False))
+        msg = b.recv(timeout=1.0)
+        assert msg is not None and msg.arbitration_id == 0x10
+        b.inject_fault('cable pulled')
+        assert not b.connected and b.bus_errors == 1
+        b.recv(timeout=0.1)  # the next call reopens the bus
+        assert b.connected and b.reconnects == 1
+        assert a.send(can.Message(arbitration_id=0x11, data=b'\x02', is_extended_id=False))
+        msg = b.recv(timeout=1.0)
+        assert msg is not None and msg.arbitration_id == 0x11
+    finally:
+        a.shutdown()
+        b.shutdown()
