@@ -1,0 +1,230 @@
+"""MCAP writer as rosbag2 writes it (ROS-free), over the low-level ``mcap.writer.Writer``.
+
+- header profile ``ros2``; schemas ``pkg/msg/Type`` / ``ros2msg``; channels ``cdr`` with
+  ``offered_qos_profiles`` and ``topic_type_hash`` metadata;
+- zstd chunks, closed when they reach ``chunk_size`` bytes or when their first message is
+  ``chunk_duration_s`` old (checked on every write and by :meth:`poll`, which a recorder
+  calls from a timer), then flushed to the OS: after a SIGKILL at most
+  ``chunk_duration_s`` of data is lost and ``recover`` restores the rest;
+- a ``rosbag2`` metadata record (``serialized_metadata``, rosbag2 metadata version 8)
+  written on close of each file;
+- split into ``NAME_1.mcap``, ``NAME_2.mcap``, ... by size and/or duration (0 = off); each
+  file is self-contained (its own schemas and channels).
+"""
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+
+from mcap.writer import CompressionType, Writer
+
+from .schema import MESSAGE_ENCODING, SCHEMA_ENCODING, TopicInfo
+
+PROFILE = 'ros2'
+LIBRARY = 'hcs_bag'
+METADATA_VERSION = 8
+
+
+class BagWriteError(OSError):
+    """Writing or closing a file failed (disk full, I/O error); names the file."""
+
+
+@dataclass
+class FileStats:
+    path: str
+    start_ns: int = 0
+    end_ns: int = 0
+    messages: int = 0
+    per_topic: dict = field(default_factory=dict)
+
+
+def split_path(base: str, index: int) -> str:
+    if index == 0:
+        return base
+    root, ext = os.path.splitext(base)
+    return f'{root}_{index}{ext or ".mcap"}'
+
+
+class BagWriter:
+    def __init__(self, path: str, *, chunk_size: int = 1 << 20, chunk_duration_s: float = 1.0,
+                 compression: str = 'zstd', max_file_size_bytes: int = 0,
+                 max_file_duration_s: float = 0.0, fsync: bool = False,
+                 ros_distro: str = 'jazzy', clock=time.monotonic_ns):
+        if chunk_duration_s <= 0:
+            raise ValueError('chunk_duration_s must be > 0')
+        self.base_path = path
+        self.chunk_size = int(chunk_size)
+        self.chunk_duration_ns = int(chunk_duration_s * 1e9)
+        self.compression = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
+                            'none': CompressionType.NONE, '': CompressionType.NONE}[compression]
+        self.max_file_size = int(max_file_size_bytes)
+        self.max_file_duration_ns = int(max_file_duration_s * 1e9)
+        self.fsync = fsync
+        self.ros_distro = ros_distro
+        self._clock = clock
+        self.topics: dict[str, TopicInfo] = {}
+        self.files: list[FileStats] = []
+        self.total_messages = 0
+        self.total_bytes = 0
+        self.closed = False
+        self._stream = None
+        self._writer: Writer | None = None
+        self._channel_ids: dict[str, int] = {}
+        self._chunk_open_since: int | None = None  # monotonic ns of the open chunk's 1st msg
+        self._chunk_bytes = 0
+        self._open(0)
+
+    # -- files ---------------------------------------------------------------
+    def _guard(self, what, fn, *args):
+        try:
+            return fn(*args)
+        except OSError as exc:
+            raise BagWriteError(exc.errno, f'{what} {self.current_path}: {exc.strerror or exc}') from exc
+
+    @property
+    def current_path(self) -> str:
+        return self.files[-1].path if self.files else self.base_path
+
+    def _open(self, index: int) -> None:
+        path = split_path(self.base_path, index)
+        d = os.path.dirname(os.path.abspath(path))
+        self.files.append(FileStats(path))
+        self._guard('cannot create', os.makedirs, d, 0o777, True)
+        self._stream = self._guard('cannot open', open, path, 'wb')
+        # chunk closing is ours (size and age), so the mcap writer's own limit is off
+        self._writer = Writer(self._stream, chunk_size=1 << 62, compression=self.compression)
+        self._guard('cannot write', self._writer.start, PROFILE, LIBRARY)
+        self._channel_ids = {}
+        self._chunk_open_since = None
+        self._chunk_bytes = 0
+        self._file_opened_ns = self._clock()
+        for info in self.topics.values():
+            self._register(info)
+
+    def _register(self, info: TopicInfo) -> None:
+        w = self._writer
+        sid = w.register_schema(name=info.type, encoding=SCHEMA_ENCODING,
+                                data=info.schema.encode())
+        meta = {'offered_qos_profiles': info.qos_yaml}
+        if info.type_hash:
+            meta['topic_type_hash'] = info.type_hash
+        self._channel_ids[info.topic] = w.register_channel(
+            topic=info.topic, message_encoding=MESSAGE_ENCODING, schema_id=sid, metadata=meta)
+
+    def add_topic(self, info: TopicInfo) -> None:
+        if info.topic in self.topics:
+            return
+        self.topics[info.topic] = info
+        self._register(info)
+
+    # -- messages --------------------------------------------------------------
+    def write(self, topic: str, data, log_time_ns: int, publish_time_ns: int | None = None,
+              sequence: int = 0) -> None:
+        if self.closed:
+            raise BagWriteError(0, f'{self.current_path} is closed')
+        cid = self._channel_ids[topic]
+        n = len(data)
+        if self._chunk_open_since is None:
+            self._chunk_open_since = self._clock()
+        f = self.files[-1]
+        if f.messages == 0:
+            f.start_ns = log_time_ns
+        f.end_ns = max(f.end_ns, log_time_ns)
+        f.messages += 1
+        f.per_topic[topic] = f.per_topic.get(topic, 0) + 1
+        self.total_messages += 1
+        self.total_bytes += n
+        self._chunk_bytes += n + 31  # message record: opcode, length, 22-byte header
+        self._writer.add_message(cid, log_time_ns, data if type(data) is bytes else bytes(data),
+                                 publish_time_ns if publish_time_ns is not None else log_time_ns,
+                                 sequence)
+        if self._chunk_bytes >= self.chunk_size:
+            self._flush()
+        else:
+            self.poll()
+
+    def poll(self) -> None:
+        """Close the open chunk if it is ``chunk_duration_s`` old; split if due."""
+        now = self._clock()
+        if self._chunk_open_since is not None and now - self._chunk_open_since >= self.chunk_duration_ns:
+            self._flush()
+        if self.files[-1].messages and self._split_due(now):
+            self._rotate()
+
+    def _split_due(self, now: int) -> bool:
+        if self.max_file_size and self._stream.tell() >= self.max_file_size:
+            return True
+        return bool(self.max_file_duration_ns and now - self._file_opened_ns >= self.max_file_duration_ns)
+
+    def _flush(self) -> None:
+        self._guard('cannot write', self._writer.flush)
+        if self.fsync:
+            self._guard('cannot sync', os.fsync, self._stream.fileno())
+        self._chunk_open_since = None
+        self._chunk_bytes = 0
+
+    def _rotate(self) -> None:
+        self._finish_file()
+        self._open(len(self.files))
+
+    # -- closing -----------------------------------------------------------------
+    def serialized_metadata(self, f: FileStats) -> str:
+        """rosbag2 metadata (YAML) describing one file of the bag."""
+        import yaml
+        topics = []
+        for info in self.topics.values():
+            topics.append({'topic_metadata': {
+                'name': info.topic, 'type': info.type, 'serialization_format': MESSAGE_ENCODING,
+                'offered_qos_profiles': info.qos_yaml, 'type_description_hash': info.type_hash},
+                'message_count': f.per_topic.get(info.topic, 0)})
+        duration = max(0, f.end_ns - f.start_ns)
+        name = os.path.basename(f.path)
+        doc = {'rosbag2_bagfile_information': {
+            'version': METADATA_VERSION, 'storage_identifier': 'mcap',
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': f.start_ns},
+            'message_count': f.messages, 'topics_with_message_count': topics,
+            'compression_format': '', 'compression_mode': '',
+            'relative_file_paths': [name],
+            'files': [{'path': name, 'starting_time': {'nanoseconds_since_epoch': f.start_ns},
+                       'duration': {'nanoseconds': duration}, 'message_count': f.messages}],
+            'custom_data': {'recorder': LIBRARY}, 'ros_distro': self.ros_distro}}
+        return yaml.safe_dump(doc, sort_keys=False)
+
+    def _finish_file(self) -> None:
+        f = self.files[-1]
+        try:
+            self._writer.add_metadata('rosbag2', {'serialized_metadata': self.serialized_metadata(f)})
+            self._writer.finish()
+            self._stream.flush()
+            if self.fsync:
+                os.fsync(self._stream.fileno())
+        except OSError as exc:
+            raise BagWriteError(exc.errno, f'cannot finish {f.path}: {exc.strerror or exc}') from exc
+        finally:
+            try:
+                self._stream.close()
+            except OSError:
+                pass
+
+    def close(self) -> list[str]:
+        """Finish the current file (summary, index, footer). Idempotent."""
+        if not self.closed:
+            self.closed = True
+            self._finish_file()
+        return [f.path for f in self.files]
+
+    def abandon(self) -> None:
+        """After a write error: close the OS file without finishing (recover can fix it)."""
+        self.closed = True
+        try:
+            self._stream.close()
+        except OSError:
+            pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
