@@ -1,0 +1,138 @@
+"""The README's main job, end to end: ./scripts/demo.sh runs the real multi-process
+graph (plant -> CAN -> drivers -> controller -> CAN -> plant), records every topic to
+MCAP and writes the report. The MCAP is read back with the independent `rosbags`
+reader, using only the type definitions stored inside the file."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hcs_common import metrics
+from hcs_common.graph import repo_root
+
+pytestmark = pytest.mark.graph
+
+DURATION_S = 20.0
+EXPECTED_TOPICS = {
+    '/hcs/mru/motion': 'hcs_msgs/msg/MruMotion',
+    '/hcs/winch/state': 'hcs_msgs/msg/WinchState',
+    '/hcs/servo/command': 'hcs_msgs/msg/ServoCommand',
+    '/hcs/controller/status': 'hcs_msgs/msg/ControllerStatus',
+    '/hcs/sim/truth': 'hcs_msgs/msg/PlantTruth',
+    '/hcs/tuner/report': 'hcs_msgs/msg/TuningReport',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+}
+
+
+@pytest.fixture(scope='module')
+def demo_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp('demo')
+    env = dict(os.environ)
+    env.pop('ROS_DOMAIN_ID', None)  # the demo takes a free domain of its own
+    env.pop('HCS_DOMAIN_FD', None)
+    proc = subprocess.run(
+        [str(repo_root() / 'scripts' / 'demo.sh'), '--duration', str(DURATION_S), '--out', str(out)],
+        env=env, cwd=repo_root(), capture_output=True, text=True, timeout=300)
+    return proc, out
+
+
+def read_bag(path: Path):
+    from rosbags.highlevel import AnyReader
+    topics = {}
+    with AnyReader([path]) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        for conn, _t, raw in reader.messages():
+            msg = reader.deserialize(raw, conn.msgtype)
+            topics.setdefault(conn.topic, []).append(msg)
+    return types, topics
+
+
+def stamp_s(msg) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def test_demo_exits_cleanly_and_writes_outputs(demo_run):
+    proc, out = demo_run
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
+    for name in ('run.mcap', 'summary.json', 'report.png'):
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    # no process of this run is left behind
+    ps = subprocess.run(['ps', '-eo', 'args'], capture_output=True, text=True).stdout
+    assert str(out) not in ps
+
+
+def test_every_topic_recorded_with_consistent_counts(demo_run):
+    proc, out = demo_run
+    types, topics = read_bag(out / 'run.mcap')
+    for topic, msgtype in EXPECTED_TOPICS.items():
+        assert types.get(topic) == msgtype, (topic, types.get(topic))
+        assert topics.get(topic), f'no messages on {topic}'
+    # Rates: the drivers publish per sensor frame (MRU 100 Hz, relative velocity at
+    # the loop rate), the controller per control period (200 Hz). Allow for start-up.
+    span = {t: stamp_s(m[-1]) - stamp_s(m[0]) for t, m in topics.items() if t != '/diagnostics'}
+    for topic, min_rate in (('/hcs/mru/motion', 50), ('/hcs/winch/state', 50),
+                            ('/hcs/controller/status', 100), ('/hcs/servo/command', 100),
+                            ('/hcs/sim/truth', 20)):
+        rate = (len(topics[topic]) - 1) / span[topic]
+        assert rate >= min_rate, f'{topic}: {rate:.1f} Hz'
+        assert span[topic] >= 0.5 * DURATION_S, f'{topic} covers only {span[topic]:.1f} s'
+
+
+def test_can_frames_crossed_in_both_directions(demo_run):
+    """Sensor frames plant -> drivers (decoded by mru/winch drivers) and command
+    frames servo_driver -> plant (received by the emulated amplifier)."""
+    proc, out = demo_run
+    _types, topics = read_bag(out / 'run.mcap')
+    last = {}
+    for arr in topics['/diagnostics']:
+        for st in arr.status:
+            last[st.name] = {kv.key: kv.value for kv in st.values}
+    def counter(node_part, key_part):
+        vals = [float(v) for name, kv in last.items() if node_part in name
+                for k, v in kv.items() if key_part in k and v.replace('.', '', 1).isdigit()]
+        return max(vals) if vals else 0.0
+    assert counter('mru_driver', 'rx') > 100, last.keys()
+    assert counter('winch_sensor_driver', 'rx') > 100
+    assert counter('servo_driver', 'tx') > 100
+    assert counter('plant_sim', 'servo_frames_rx') > 100 or counter('plant_sim', 'rx') > 100
+    # and the measured relative velocity reached the controller through CAN
+    meas = np.array([m.measurement_mps for m in topics['/hcs/controller/status']])
+    assert np.any(meas != 0.0)
+
+
+def test_summary_recomputes_from_the_bag(demo_run):
+    proc, out = demo_run
+    summary = json.loads((out / 'summary.json').read_text())
+    for key in ('compensation_ratio', 'rms_tracking_error_mps', 'max_abs_error_mps'):
+        assert key in summary
+    _types, topics = read_bag(out / 'run.mcap')
+    truth = topics['/hcs/sim/truth']
+    st = topics['/hcs/controller/status']
+    for m in truth:
+        assert m.relative_velocity_mps == pytest.approx(m.payload_vz_mps - m.target_deck_vz_mps, abs=1e-12)
+    # counts in the summary are the counts in the file
+    counts = summary.get('message_counts') or summary.get('counts') or {}
+    for topic in EXPECTED_TOPICS:
+        if topic in counts:
+            assert counts[topic] == len(topics[topic]), topic
+    # the compensation ratio, recomputed here from truth + status with the one definition
+    t_st = np.array([stamp_s(m) for m in st])
+    comp = np.array([m.compensating for m in st])
+    sp = np.array([m.setpoint_mps for m in st])
+    t_tr = np.array([stamp_s(m) for m in truth])
+    comp_tr = np.interp(t_tr, t_st, comp.astype(float)) > 0.5
+    sp_tr = np.interp(t_tr, t_st, sp)
+    mask = metrics.compensating_window(t_tr, comp_tr)
+    if mask.sum() < 10:
+        assert summary['compensation_ratio'] is None or np.isnan(summary['compensation_ratio'])
+        return
+    rel = np.array([m.relative_velocity_mps for m in truth])[mask]
+    tip = np.array([m.crane_tip_vz_mps for m in truth])[mask]
+    deck = np.array([m.target_deck_vz_mps for m in truth])[mask]
+    ratio = metrics.compensation_ratio(rel, sp_tr[mask], tip, deck)
+    assert summary['compensation_ratio'] == pytest.approx(ratio, abs=0.02)

@@ -1,0 +1,68 @@
+"""Nothing leaves this machine: every process the project starts has
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and the CAN server listens on 127.0.0.1 only."""
+from __future__ import annotations
+
+import socket
+import sys
+from pathlib import Path
+
+from hcs_common.graph import Graph, repo_root, wait_for
+
+NODE = '''
+import rclpy, time
+rclpy.init()
+n = rclpy.create_node('locality_probe')
+time.sleep(30)
+'''
+
+
+def listening_addresses(port: int) -> set[str]:
+    """Local addresses of sockets in LISTEN state on `port` (from /proc/net/tcp*)."""
+    found = set()
+    for table, family in (('/proc/net/tcp', socket.AF_INET), ('/proc/net/tcp6', socket.AF_INET6)):
+        try:
+            lines = Path(table).read_text().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            local, state = line.split()[1], line.split()[3]
+            addr_hex, port_hex = local.split(':')
+            if state != '0A' or int(port_hex, 16) != port:
+                continue
+            raw = bytes.fromhex(addr_hex)
+            if family == socket.AF_INET:
+                found.add(socket.inet_ntop(family, raw[::-1]))
+            else:
+                found.add(socket.inet_ntop(family, b''.join(raw[i:i + 4][::-1] for i in range(0, 16, 4))))
+    return found
+
+
+def environ_of(pid: int) -> dict:
+    data = Path(f'/proc/{pid}/environ').read_bytes().split(b'\0')
+    return dict(item.decode(errors='replace').split('=', 1) for item in data if b'=' in item)
+
+
+def test_can_server_binds_loopback_only(tmp_path):
+    with Graph(tmp_path) as g:
+        can = g.start_can()
+        addrs = listening_addresses(can.port)
+        assert addrs == {'127.0.0.1'}, addrs
+
+
+def test_ros_processes_get_localhost_discovery(tmp_path):
+    with Graph(tmp_path) as g:
+        p = g.start_python('probe', ['-c', NODE])
+        wait_for(lambda: p.alive(), 5.0)
+        env = environ_of(p.pid)
+        assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+        assert env['ROS_DOMAIN_ID'] == str(g.domain.domain_id)
+
+
+def test_every_script_sources_env_or_sets_localhost():
+    root = repo_root()
+    for script in list((root / 'scripts').glob('*.sh')) + [root / '.ci' / 'run']:
+        text = script.read_text()
+        starts_ros = any(s in text for s in ('install/lib', 'can_remote', 'rclpy', 'pytest', 'bench/'))
+        if script.name == 'env.sh' or not starts_ros:
+            continue
+        assert ('scripts/env.sh' in text or 'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in text), script
