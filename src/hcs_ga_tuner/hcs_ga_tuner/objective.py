@@ -1,0 +1,235 @@
+"""The GA's minimum objective function (section 4.2.1) and its batch evaluation.
+
+For each candidate (kp, ki, kd) the closed loop is simulated on the batch plant
+model (``hcs_plant_sim.closed_loop.run_closed_loop`` driving
+``hcs_controller.law.HeaveControlLaw`` with one gain set per plant), and scored over
+the evaluation window (every sample where the loop is compensating, from the first
+compensating sample on, so the setpoint step is inside it). With
+e = setpoint - relative velocity (CONTRACTS.md sign convention) and dt the sample
+period:
+
+    J = w_abs_error      * mean |e|                 (m/s)
+      + w_abs_error_rate * mean |de/dt|             (m/s^2)
+      + w_iae            * sum |e| dt               (IAE, m)
+      + w_overshoot      * sum |e| dt over samples where e * sign(step) < 0
+
+The paper writes the penalty as "when e(i) < 0 the objective adds a term more than
+zero" in its descent-positive convention. In ours (z up, lowering setpoint < 0) an
+overshoot of a lowering step is the relative velocity going below the setpoint,
+i.e. e > 0 after a negative step: the overshoot direction is e * sign(step) < 0,
+whatever the step's sign (step = final setpoint - initial setpoint). The mean-|e|
+term is per sample (independent of the window length), IAE grows with it.
+
+By default the error is scored on the model's true relative velocity
+(``truth`` signal), not on the noisy emulated sensor reading (``measurement``).
+A candidate whose simulation goes non-finite scores +inf.
+
+Acceptance (``acceptance``) is what the tuner checks before it pushes gains:
+stable on the model (finite, and the RMS error of the last quarter of the window is
+no more than ``growth_limit`` times that of the second quarter), overshoot
+(``hcs_common.metrics.overshoot_fraction`` of the true relative velocity against
+the step, over the window) <= ``max_overshoot`` (paper: < 2 %), and output within
+limits: |output| in [-1, 1] and saturated (|u| >= 0.999) for at most
+``max_saturation_fraction`` of the window.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hcs_common import metrics
+from hcs_common.config import ConfigError
+
+from .ga_base import check_float
+
+SOURCE = 'hcs_ga_tuner.objective'
+
+
+@dataclass(frozen=True)
+class ObjectiveWeights:
+    abs_error: float = 1.0
+    abs_error_rate: float = 0.01
+    iae: float = 0.05
+    overshoot: float = 0.5
+
+    def __post_init__(self):
+        for k in ('abs_error', 'abs_error_rate', 'iae', 'overshoot'):
+            check_float(getattr(self, k), f'weights.{k}', SOURCE, 0.0)
+        if self.abs_error + self.abs_error_rate + self.iae + self.overshoot <= 0:
+            raise ConfigError(SOURCE, 'weights', 'at least one weight must be > 0')
+
+    @classmethod
+    def from_mapping(cls, d: dict, source=SOURCE) -> 'ObjectiveWeights':
+        unknown = set(d) - {'abs_error', 'abs_error_rate', 'iae', 'overshoot'}
+        if unknown:
+            raise ConfigError(source, f'weights.{sorted(unknown)[0]}', 'unknown weight')
+        for k, v in d.items():
+            check_float(v, f'weights.{k}', source, 0.0)
+        return cls(**{k: float(v) for k, v in d.items()})
+
+
+@dataclass(frozen=True)
+class AcceptanceLimits:
+    max_overshoot: float = 0.02
+    max_saturation_fraction: float = 0.05
+    growth_limit: float = 1.5
+
+    def __post_init__(self):
+        check_float(self.max_overshoot, 'acceptance.max_overshoot', SOURCE, 0.0)
+        check_float(self.max_saturation_fraction, 'acceptance.max_saturation_fraction', SOURCE, 0.0, 1.0)
+        check_float(self.growth_limit, 'acceptance.growth_limit', SOURCE, 1.0)
+
+
+@dataclass
+class Scores:
+    """Per-candidate figures, arrays (P,)."""
+
+    objective: np.ndarray
+    mean_abs_error: np.ndarray
+    mean_abs_error_rate: np.ndarray
+    iae: np.ndarray
+    overshoot_iae: np.ndarray
+    overshoot_fraction: np.ndarray
+    rms_error: np.ndarray
+    saturation_fraction: np.ndarray
+    stable: np.ndarray
+    settling_time_s: np.ndarray
+    accepted: np.ndarray = field(default=None)
+    reasons: list = field(default_factory=list)
+
+
+def score_arrays(t_s, setpoint, response, compensating, output, weights: ObjectiveWeights,
+                 limits: AcceptanceLimits | None = None, step_initial: float = 0.0,
+                 step_final: float | None = None) -> Scores:
+    """Score a batch of closed-loop runs given as arrays (N, T) (t_s: (T,)).
+
+    ``step_final`` defaults to the setpoint at the end of the window; the step's
+    sign defines the overshoot direction.
+    """
+    limits = limits or AcceptanceLimits()
+    t = np.asarray(t_s, float)
+    sp = np.atleast_2d(np.asarray(setpoint, float))
+    y = np.atleast_2d(np.asarray(response, float))
+    u = np.atleast_2d(np.asarray(output, float))
+    comp = np.asarray(compensating, bool)
+    comp = comp.all(axis=0) if comp.ndim > 1 else comp
+    n = y.shape[0]
+    idx = np.nonzero(comp)[0]
+    if idx.size < 4:
+        raise ValueError('evaluation window: fewer than 4 compensating samples')
+    k0 = idx[0]
+    win = np.zeros(t.size, bool)
+    win[k0:] = comp[k0:]
+    tw = t[win]
+    e = sp[:, win] - y[:, win]
+    uw = u[:, win]
+    dt = np.diff(tw)
+    dtm = np.concatenate([dt[:1], dt])                       # per-sample dt
+    final = float(sp[0, win][-1]) if step_final is None else float(step_final)
+    step = final - step_initial
+    direction = np.sign(step) if step != 0 else 1.0
+    abs_e = np.abs(e)
+    mae = abs_e.mean(axis=1)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        mder = (np.abs(np.diff(e, axis=1)) / dt).mean(axis=1)
+    iae = (abs_e * dtm).sum(axis=1)
+    os_iae = (np.where(e * direction < 0, abs_e, 0.0) * dtm).sum(axis=1)
+    j = (weights.abs_error * mae + weights.abs_error_rate * mder + weights.iae * iae
+         + weights.overshoot * os_iae)
+    finite = np.isfinite(e).all(axis=1) & np.isfinite(uw).all(axis=1)
+    j = np.where(finite & np.isfinite(j), j, np.inf)
+
+    yw = y[:, win]
+    if step != 0:
+        os_frac = metrics.overshoot_fraction(yw, np.full(n, step_initial), np.full(n, final))
+    else:
+        os_frac = np.zeros(n)
+    os_frac = np.where(finite, os_frac, np.inf)
+    m = e.shape[1]
+    q2, q4 = e[:, m // 4:m // 2], e[:, 3 * m // 4:]
+    rms2 = np.sqrt(np.mean(q2 * q2, axis=1))
+    rms4 = np.sqrt(np.mean(q4 * q4, axis=1))
+    stable = finite & (rms4 <= limits.growth_limit * rms2 + 1e-6)
+    sat = np.mean(np.abs(uw) >= 0.999, axis=1)
+    rms_e = np.sqrt(np.mean(e * e, axis=1))
+    settle = metrics.settling_time_s(tw, yw, np.full(n, final), t_step_s=tw[0]) if step != 0 \
+        else np.zeros(n)
+    within = finite & (np.abs(uw) <= 1.0 + 1e-9).all(axis=1) & (sat <= limits.max_saturation_fraction)
+    accepted = stable & (os_frac <= limits.max_overshoot) & within
+    reasons = []
+    for k in range(n):
+        r = []
+        if not stable[k]:
+            r.append('unstable on the model' if finite[k] else 'non-finite simulation')
+        if os_frac[k] > limits.max_overshoot:
+            r.append(f'overshoot {100 * os_frac[k]:.1f} % > {100 * limits.max_overshoot:.1f} %')
+        if not within[k]:
+            r.append(f'output saturated {100 * sat[k]:.0f} % of the window')
+        reasons.append('; '.join(r))
+    return Scores(j, mae, mder, iae, os_iae, os_frac, rms_e, sat, stable, np.asarray(settle, float),
+                  accepted, reasons)
+
+
+class PopulationEvaluator:
+    """objective(X: (P, 3) gains) -> (P,) J, from one batch closed-loop simulation.
+
+    ``scenario``: a ``hcs_plant_sim.scenario.Scenario`` (or a name/path);
+    ``law_settings``: what ``HeaveControlLaw`` takes (default: config/controller.yaml).
+    ``last_scores`` holds the full ``Scores`` of the last call.
+    """
+
+    def __init__(self, scenario, law_settings=None, weights: ObjectiveWeights | None = None,
+                 limits: AcceptanceLimits | None = None, duration_s: float | None = None,
+                 control_dt_s: float = 0.005, seed: int = 0, params=None, signal: str = 'truth'):
+        from hcs_plant_sim.scenario import load_scenario  # noqa: deferred (heavy, optional)
+        from hcs_controller import law as law_mod
+        self._law_mod = law_mod
+        from hcs_plant_sim.closed_loop import run_closed_loop
+        self._run = run_closed_loop
+        self.scenario = load_scenario(scenario) if isinstance(scenario, str) else scenario
+        if law_settings is None:
+            from hcs_common.paths import config_dir
+            law_settings = law_mod.settings_from_yaml(config_dir() / 'controller.yaml')
+        self.settings = law_settings
+        self.weights = weights or ObjectiveWeights()
+        self.limits = limits or AcceptanceLimits()
+        if duration_s is not None:
+            check_float(duration_s, 'duration_s', SOURCE, 0.0, lo_exclusive=True)
+        self.duration_s = duration_s
+        self.control_dt_s = check_float(control_dt_s, 'control_dt_s', SOURCE, 0.0, lo_exclusive=True)
+        self.seed = int(seed)
+        self.params = params
+        if signal not in ('truth', 'measurement'):
+            raise ConfigError(SOURCE, 'signal', f"must be 'truth' or 'measurement', got {signal!r}")
+        self.signal = signal
+        self.evaluations = 0
+        self.last_scores: Scores | None = None
+        self.last_result = None
+
+    def simulate(self, gains: np.ndarray):
+        g = np.atleast_2d(np.asarray(gains, float))
+        if g.ndim != 2 or g.shape[1] != 3 or g.shape[0] == 0:
+            raise ValueError(f'gains: expected (P, 3) kp, ki, kd rows, got shape {g.shape}')
+        n = g.shape[0]
+        law = self._law_mod.HeaveControlLaw(self.settings, n=n)
+        law.set_gains(g[:, 0].copy(), g[:, 1].copy(), g[:, 2].copy())
+        kw = dict(n=n, duration_s=self.duration_s, control_dt_s=self.control_dt_s, seed=self.seed)
+        if self.params is not None:
+            kw['params'] = self.params
+        with np.errstate(all='ignore'):
+            return self._run(self.scenario, law, **kw)
+
+    def score(self, gains: np.ndarray) -> Scores:
+        res = self.simulate(gains)
+        self.evaluations += np.atleast_2d(gains).shape[0]
+        response = res.relative_velocity_mps if self.signal == 'truth' else res.measurement_mps
+        s = score_arrays(res.t_s, res.setpoint_mps, response, res.compensating, res.output,
+                         self.weights, self.limits, step_initial=0.0,
+                         step_final=float(getattr(self.scenario, 'setpoint_mps', np.asarray(res.setpoint_mps)[0, -1])))
+        self.last_scores, self.last_result = s, res
+        return s
+
+    def __call__(self, gains: np.ndarray) -> np.ndarray:
+        return self.score(gains).objective
+

@@ -1,0 +1,95 @@
+"""The objective's terms and the acceptance checks on synthetic closed-loop arrays."""
+import numpy as np
+import pytest
+
+from hcs_common.config import ConfigError
+from hcs_ga_tuner.objective import AcceptanceLimits, ObjectiveWeights, score_arrays
+
+DT = 0.01
+T = np.arange(0, 40, DT)
+
+
+def step_response(final, zeta, wn=1.5, t0=5.0):
+    """Second-order step from 0 to `final` at t0 (underdamped for zeta < 1)."""
+    tt = np.clip(T - t0, 0, None)
+    wd = wn * np.sqrt(1 - zeta ** 2)
+    y = 1 - np.exp(-zeta * wn * tt) * (np.cos(wd * tt) + zeta * wn / wd * np.sin(wd * tt))
+    return final * y
+
+
+def arrays(final=-0.3, zetas=(0.4, 0.9), t0=5.0):
+    comp = T >= t0
+    sp = np.where(comp, final, 0.0)
+    y = np.stack([step_response(final, z, t0=t0) for z in zetas])
+    sp = np.broadcast_to(sp, y.shape)
+    u = 0.3 * np.ones_like(y)
+    return sp, y, comp, u
+
+
+def test_terms_match_their_definitions():
+    sp, y, comp, u = arrays()
+    w = ObjectiveWeights(abs_error=1.0, abs_error_rate=0.1, iae=0.2, overshoot=3.0)
+    s = score_arrays(T, sp, y, comp, u, w)
+    e = (sp - y)[:, comp]
+    mae = np.abs(e).mean(axis=1)
+    mder = (np.abs(np.diff(e, axis=1)) / DT).mean(axis=1)
+    iae = np.abs(e).sum(axis=1) * DT
+    over = (np.where(e > 0, np.abs(e), 0) * DT).sum(axis=1)   # lowering: e > 0 is overshoot
+    np.testing.assert_allclose(s.mean_abs_error, mae)
+    np.testing.assert_allclose(s.mean_abs_error_rate, mder)
+    np.testing.assert_allclose(s.iae, iae, rtol=1e-9)
+    np.testing.assert_allclose(s.overshoot_iae, over, rtol=1e-9)
+    np.testing.assert_allclose(s.objective, mae + 0.1 * mder + 0.2 * iae + 3.0 * over, rtol=1e-9)
+
+
+@pytest.mark.parametrize('final', [-0.3, 0.3])
+def test_overshoot_direction_follows_the_step_sign(final):
+    sp, y, comp, u = arrays(final=final, zetas=(0.3, 1.0 - 1e-6))
+    s = score_arrays(T, sp, y, comp, u, ObjectiveWeights(0, 0, 0, 1.0))
+    # the underdamped response overshoots (penalised), the critically damped one does not
+    assert s.overshoot_iae[0] > 0.01
+    assert s.overshoot_iae[1] == pytest.approx(0.0, abs=1e-6)
+    z = 0.3
+    expect = np.exp(-z * np.pi / np.sqrt(1 - z ** 2))
+    assert s.overshoot_fraction[0] == pytest.approx(expect, rel=0.02)
+    assert not s.accepted[0] and 'overshoot' in s.reasons[0]
+    assert s.accepted[1] and s.reasons[1] == ''
+
+
+def test_non_finite_growing_and_saturated_runs_are_rejected():
+    sp, y, comp, u = arrays(zetas=(0.9, 0.9, 0.9, 0.9))
+    y = y.copy()
+    u = u.copy()
+    y[1, 2000] = np.nan
+    y[2] += 0.01 * np.exp(0.15 * T) * np.sin(3 * T) * comp       # growing oscillation
+    u[3, comp] = 1.0                                               # saturated throughout
+    s = score_arrays(T, sp, y, comp, u, ObjectiveWeights())
+    assert s.accepted.tolist() == [True, False, False, False]
+    assert np.isinf(s.objective[1]) and np.isfinite(s.objective[[0, 2, 3]]).all()
+    assert 'non-finite' in s.reasons[1]
+    assert 'unstable' in s.reasons[2]
+    assert 'saturated' in s.reasons[3]
+
+
+def test_lower_objective_for_the_better_damped_response():
+    sp, y, comp, u = arrays(zetas=(0.2, 0.8))
+    s = score_arrays(T, sp, y, comp, u, ObjectiveWeights())
+    assert s.objective[1] < s.objective[0]
+
+
+@pytest.mark.parametrize('kw, key', [({'abs_error': -1.0}, 'weights.abs_error'),
+                                     ({'overshoot': float('nan')}, 'weights.overshoot'),
+                                     ({'abs_error': 0, 'abs_error_rate': 0, 'iae': 0, 'overshoot': 0},
+                                      'weights')])
+def test_bad_weights(kw, key):
+    with pytest.raises(ConfigError) as err:
+        ObjectiveWeights(**kw)
+    assert err.value.key == key
+
+
+def test_bad_limits_and_unknown_weight():
+    with pytest.raises(ConfigError):
+        AcceptanceLimits(max_overshoot=-0.1)
+    with pytest.raises(ConfigError) as err:
+        ObjectiveWeights.from_mapping({'iea': 1.0})
+    assert err.value.key == 'weights.iea'
