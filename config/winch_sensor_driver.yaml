@@ -1,0 +1,13 @@
+# winch_sensor_driver parameters (ROS params file). Values live here only; code holds types/ranges.
+winch_sensor_driver:
+  ros__parameters:
+    # socketcan + can0 on a vessel; remote (python-can-remote on 127.0.0.1) in simulation
+    can_interface: remote
+    can_channel: ws://127.0.0.1:54701/
+    can_bitrate: 0            # bit/s; 0 = leave the bus its own (500000 on a vessel)
+    dbc_file: ''              # '' = config/hcs.dbc
+    recv_timeout_s: 0.1       # receive thread wake-up on a silent bus (shutdown checks only)
+    reconnect_backoff_s: 0.2  # first retry delay after a bus error, doubling to 5 s
+    diagnostics_period_s: 1.0
+    # encoder/pressure older than 10 periods at 200 Hz make the winch sample invalid
+    stale_timeout_s: 0.05

@@ -1,0 +1,109 @@
+"""Servo command path and the servo driver's own watchdog (ROS-free).
+
+`ServoCommandCore.command(spool, mode, t_s)` turns a controller command into the
+signals of a SERVO_CMD frame, never an unsafe one:
+  - non-finite spool -> 0 (counted `non_finite`), otherwise clamped to [-1, 1]
+    (counted `clamped`);
+  - unknown mode name -> FAULT with spool 0 (counted `unknown_mode`);
+  - the brake is released only in COMPENSATING; in every other mode the spool is
+    forced to 0 (counted `forced_zero` when the controller asked for non-zero),
+    as CONTRACTS.md states for HOLD/FAULT/STOP and the brake implies otherwise.
+`check(t_s)` is the watchdog: when no command arrived for `timeout_s` (also from
+start-up), it trips and yields a spool-0/HOLD/brake-engaged frame every
+`resend_period_s` until a command arrives again. Servo_Cmd_Status carries
+STATUS_WATCHDOG while tripped and STATUS_SANITISED when the command was altered.
+"""
+from __future__ import annotations
+
+import math
+
+MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP')
+MODE_ENUM = {m: i for i, m in enumerate(MODES)}
+
+STATUS_WATCHDOG = 0x1   # driver watchdog tripped: no command for timeout_s
+STATUS_SANITISED = 0x2  # command replaced or clamped (NaN, range, unknown mode)
+
+
+def cmd_signals(spool: float, mode: int, brake_release: bool) -> dict:
+    return {'Servo_SpoolCommand': float(spool), 'Servo_Mode': int(mode),
+            'Servo_BrakeRelease': 1 if brake_release else 0}
+
+
+class ServoCommandCore:
+    def __init__(self, timeout_s: float, resend_period_s: float, t0_s: float):
+        if not (timeout_s > 0 and resend_period_s > 0):
+            raise ValueError('servo watchdog: timeout_s and resend_period_s must be > 0')
+        self.timeout_s = float(timeout_s)
+        self.resend_period_s = float(resend_period_s)
+        self._last_cmd_t = float(t0_s)
+        self._last_resend_t = -math.inf
+        self.tripped = False
+        self.commands = 0
+        self.non_finite = 0
+        self.clamped = 0
+        self.unknown_mode = 0
+        self.forced_zero = 0
+        self.watchdog_trips = 0
+        self.watchdog_frames = 0
+        self.last_spool = 0.0
+        self.last_mode = 'IDLE'
+
+    def command(self, spool, mode: str, t_s: float) -> tuple[dict, int]:
+        """(SERVO_CMD signals, status nibble) for one controller command."""
+        self.commands += 1
+        status = 0
+        try:
+            u = float(spool)
+        except (TypeError, ValueError):
+            u = math.nan
+        if not math.isfinite(u):
+            self.non_finite += 1
+            u = 0.0
+            status |= STATUS_SANITISED
+        elif u > 1.0 or u < -1.0:
+            self.clamped += 1
+            u = 1.0 if u > 1.0 else -1.0
+            status |= STATUS_SANITISED
+        m = MODE_ENUM.get(mode)
+        if m is None:
+            self.unknown_mode += 1
+            m = MODE_ENUM['FAULT']
+            status |= STATUS_SANITISED
+        release = m == MODE_ENUM['COMPENSATING']
+        if not release and u != 0.0:
+            self.forced_zero += 1
+            u = 0.0
+        self._last_cmd_t = float(t_s)
+        self.tripped = False
+        self.last_spool = u
+        self.last_mode = MODES[m]
+        return cmd_signals(u, m, release), status
+
+    def check(self, t_s: float) -> tuple[dict, int] | None:
+        """Watchdog tick: a safe frame to send now, or None."""
+        if t_s - self._last_cmd_t < self.timeout_s:
+            return None
+        if not self.tripped:
+            self.tripped = True
+            self.watchdog_trips += 1
+            self._last_resend_t = -math.inf
+        if t_s - self._last_resend_t < self.resend_period_s:
+            return None
+        self._last_resend_t = t_s
+        self.watchdog_frames += 1
+        self.last_spool = 0.0
+        self.last_mode = 'HOLD'
+        return cmd_signals(0.0, MODE_ENUM['HOLD'], False), STATUS_WATCHDOG
+
+    def next_deadline(self, t_s: float) -> float:
+        """Seconds until check() may have something to do."""
+        if not self.tripped:
+            return max(0.0, self._last_cmd_t + self.timeout_s - t_s)
+        return max(0.0, self._last_resend_t + self.resend_period_s - t_s)
+
+    def stats(self) -> dict:
+        return {'commands': self.commands, 'non_finite_commands': self.non_finite,
+                'clamped_commands': self.clamped, 'unknown_mode_commands': self.unknown_mode,
+                'forced_zero_commands': self.forced_zero, 'watchdog_tripped': self.tripped,
+                'watchdog_trips': self.watchdog_trips, 'watchdog_frames': self.watchdog_frames,
+                'last_spool': self.last_spool, 'last_mode': self.last_mode}

@@ -1,0 +1,96 @@
+"""Winch sensor and E-stop frames -> samples (ROS-free).
+
+WINCH_RELVEL (the measurement the control loop runs on) drives the output: every
+accepted frame yields a sample with the latest WINCH_ENCODER and WINCH_PRESSURE.
+valid only when both are fresh (within `stale_timeout_s`) and all status nibbles
+are 0. `status` is the OR of the three status nibbles (0 = OK), as for the MRU.
+ESTOP frames -> (active, source).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from hcs_common.can_codec import Decoded
+
+FRAMES = ('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE', 'ESTOP')
+
+
+@dataclass
+class WinchSample:
+    relative_velocity_mps: float
+    drum_speed_radps: float
+    rope_length_m: float
+    rope_speed_mps: float
+    load_pressure_pa: float
+    supply_pressure_pa: float
+    valid: bool
+    status: int
+    stale: tuple
+
+
+@dataclass
+class EStopSample:
+    active: bool
+    source: str
+    status: int
+
+
+class WinchAssembler:
+    def __init__(self, stale_timeout_s: float):
+        self.stale_timeout_s = float(stale_timeout_s)
+        self._enc: tuple[float, Decoded] | None = None
+        self._press: tuple[float, Decoded] | None = None
+        self.samples = 0
+        self.invalid_samples = 0
+        self.stale_samples = 0
+        self.status_samples = 0
+        self.estops = 0
+
+    def reset(self):
+        self._enc = self._press = None
+
+    def feed(self, dec: Decoded, t_s: float):
+        """WinchSample on WINCH_RELVEL, EStopSample on ESTOP, else None."""
+        name = dec.name
+        if name == 'WINCH_ENCODER':
+            self._enc = (t_s, dec)
+            return None
+        if name == 'WINCH_PRESSURE':
+            self._press = (t_s, dec)
+            return None
+        if name == 'ESTOP':
+            self.estops += 1
+            s = dec.signals
+            # A non-zero status on the E-stop chain is itself a reason to stop.
+            active = bool(round(s['EStop_Active'])) or dec.status != 0
+            return EStopSample(active, f"source_{int(round(s['EStop_Source']))}", dec.status)
+        if name != 'WINCH_RELVEL':
+            return None
+        stale = []
+        status = dec.status
+        drum = length = rope_speed = load = supply = 0.0
+        for part, held in (('WINCH_ENCODER', self._enc), ('WINCH_PRESSURE', self._press)):
+            if held is None:
+                stale.append(part)
+                continue
+            if t_s - held[0] > self.stale_timeout_s:
+                stale.append(part)
+            status |= held[1].status
+        if self._enc is not None:
+            e = self._enc[1].signals
+            drum, length, rope_speed = e['Enc_DrumSpeed'], e['Enc_RopeLength'], e['Enc_RopeSpeed']
+        if self._press is not None:
+            p = self._press[1].signals
+            load, supply = p['Press_Load'], p['Press_Supply']
+        valid = not stale and status == 0
+        self.samples += 1
+        self.invalid_samples += not valid
+        self.stale_samples += bool(stale)
+        self.status_samples += bool(status)
+        return WinchSample(dec.signals['RelVel_Velocity'], drum, length, rope_speed, load, supply,
+                           valid, status & 0xFF, tuple(stale))
+
+    def stats(self) -> dict:
+        return {'samples': self.samples, 'invalid_samples': self.invalid_samples,
+                'stale_samples': self.stale_samples, 'status_samples': self.status_samples,
+                'estop_frames': self.estops}

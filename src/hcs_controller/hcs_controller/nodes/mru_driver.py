@@ -1,0 +1,65 @@
+"""mru_driver: MRU_HEAVE + MRU_ATTITUDE + MRU_RATES -> /hcs/mru/motion (MruMotion).
+
+One message per accepted MRU_HEAVE frame, published from the CAN receive thread,
+stamped with the frame's receive time, carrying the latest attitude and rates;
+valid=false when those are stale or any status nibble is set."""
+from __future__ import annotations
+
+from hcs_msgs.msg import MruMotion
+
+from hcs_common.ros_helpers import OK, WARN, ParamSpec, run_nodes
+
+from ..drivers.mru import FRAMES, MruAssembler
+from .driver_base import PUB_QOS, CanDriverNode
+
+PARAMS = [
+    ParamSpec('stale_timeout_s', 'double',
+              'attitude/rates older than this (relative to the heave frame) make the sample invalid',
+              min=0.001, max=10.0, read_only=True),
+]
+
+
+class MruDriver(CanDriverNode):
+    def __init__(self, **kw):
+        super().__init__('mru_driver', FRAMES, PARAMS, **kw)
+        self.assembler = MruAssembler(self.params['stale_timeout_s'])
+        self.pub = self.create_publisher(MruMotion, '/hcs/mru/motion', PUB_QOS)
+        self.published = 0
+        self._last_invalid = 0
+        self.start_rx()
+
+    def on_frame(self, dec, stamp, t_s):
+        s = self.assembler.feed(dec, t_s)
+        if s is None:
+            return
+        m = MruMotion()
+        m.header.stamp = stamp.to_msg()
+        m.header.frame_id = 'mru'
+        m.heave_m = s.heave_m
+        m.heave_rate_mps = s.heave_rate_mps
+        m.heave_accel_mps2 = s.heave_accel_mps2
+        m.roll_rad = s.roll_rad
+        m.pitch_rad = s.pitch_rad
+        m.roll_rate_radps = s.roll_rate_radps
+        m.pitch_rate_radps = s.pitch_rate_radps
+        m.valid = s.valid
+        m.status = s.status
+        self.pub.publish(m)
+        self.published += 1
+
+    def extra_diagnostics(self):
+        st = self.assembler.stats()
+        st['published'] = self.published
+        new_invalid = st['invalid_samples'] - self._last_invalid
+        self._last_invalid = st['invalid_samples']
+        if new_invalid:
+            return WARN, f'{new_invalid} invalid MRU samples (stale parts or status bits)', st
+        return OK, '', st
+
+
+def main(args=None):
+    return run_nodes([MruDriver], args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

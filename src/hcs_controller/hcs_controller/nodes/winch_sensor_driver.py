@@ -1,0 +1,85 @@
+"""winch_sensor_driver: WINCH_RELVEL + WINCH_ENCODER + WINCH_PRESSURE ->
+/hcs/winch/state (WinchState), ESTOP -> /hcs/safety/estop (EStop).
+
+One WinchState per accepted WINCH_RELVEL frame (the measurement the control loop
+runs on), published from the CAN receive thread, stamped with the receive time;
+valid=false when encoder/pressure are stale or any status nibble is set.
+Every accepted ESTOP frame is published; active also when its status is non-zero."""
+from __future__ import annotations
+
+from hcs_msgs.msg import EStop, WinchState
+
+from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
+
+from ..drivers.winch import FRAMES, EStopSample, WinchAssembler
+from .driver_base import PUB_QOS, CanDriverNode
+
+PARAMS = [
+    ParamSpec('stale_timeout_s', 'double',
+              'encoder/pressure older than this (relative to the relvel frame) make the sample invalid',
+              min=0.001, max=10.0, read_only=True),
+]
+
+
+class WinchSensorDriver(CanDriverNode):
+    def __init__(self, **kw):
+        super().__init__('winch_sensor_driver', FRAMES, PARAMS, **kw)
+        self.assembler = WinchAssembler(self.params['stale_timeout_s'])
+        self.pub = self.create_publisher(WinchState, '/hcs/winch/state', PUB_QOS)
+        self.estop_pub = self.create_publisher(EStop, '/hcs/safety/estop', PUB_QOS)
+        self.published = 0
+        self.estop_active_frames = 0
+        self.estop_active = False
+        self._last_invalid = 0
+        self.start_rx()
+
+    def on_frame(self, dec, stamp, t_s):
+        s = self.assembler.feed(dec, t_s)
+        if s is None:
+            return
+        if isinstance(s, EStopSample):
+            e = EStop()
+            e.header.stamp = stamp.to_msg()
+            e.header.frame_id = 'estop_panel'
+            e.active = s.active
+            e.source = s.source
+            self.estop_pub.publish(e)
+            if s.active:
+                self.estop_active_frames += 1
+                if not self.estop_active:
+                    self.get_logger().error(f'E-stop active ({s.source}, status {s.status})')
+            self.estop_active = s.active
+            return
+        m = WinchState()
+        m.header.stamp = stamp.to_msg()
+        m.header.frame_id = 'winch'
+        m.drum_speed_radps = s.drum_speed_radps
+        m.rope_length_m = s.rope_length_m
+        m.rope_speed_mps = s.rope_speed_mps
+        m.relative_velocity_mps = s.relative_velocity_mps
+        m.load_pressure_pa = s.load_pressure_pa
+        m.supply_pressure_pa = s.supply_pressure_pa
+        m.valid = s.valid
+        m.status = s.status
+        self.pub.publish(m)
+        self.published += 1
+
+    def extra_diagnostics(self):
+        st = self.assembler.stats()
+        st.update(published=self.published, estop_active=self.estop_active,
+                  estop_active_frames=self.estop_active_frames)
+        new_invalid = st['invalid_samples'] - self._last_invalid
+        self._last_invalid = st['invalid_samples']
+        if self.estop_active:
+            return ERROR, 'E-stop active', st
+        if new_invalid:
+            return WARN, f'{new_invalid} invalid winch samples (stale parts or status bits)', st
+        return OK, '', st
+
+
+def main(args=None):
+    return run_nodes([WinchSensorDriver], args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
