@@ -1,0 +1,63 @@
+"""Feedforward of the crane tip's vertical velocity, from the crane vessel's MRU.
+
+Crane tip position in the world frame, eq. (4) with the small-angle transform T_O of
+eq. (5):  z_AG = z_OM - theta * x_AM + phi * y_AM + z_AM, so its vertical velocity is
+
+    vz_tip = heave_rate - pitch_rate * x_A + roll_rate * y_A               (d/dt of eq. 4)
+
+with (x_A, y_A) the crane tip's lever arm from the MRU reference point in the vessel
+frame (x to the bow, z up; roll phi about x, pitch theta about y).
+
+The payload hangs from the tip, so with rope speed s (> 0 paying out) its vertical
+velocity is vz_tip - s. The spool command u moves the rope at s = -K u (K = rope speed
+at full spool opening, `rope_speed_gain_mps`; +u hoists, CONTRACTS.md), so the
+command that cancels the tip motion is
+
+    u_ff = -gain * vz_tip / K.
+
+The target deck's own motion is not known to the crane vessel's MRU: the feedback on
+the relative-velocity sensor removes it (and whatever the feedforward misses).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def crane_tip_vz_mps(sensors: dict, lever_x_m: float, lever_y_m: float) -> np.ndarray:
+    """Vertical velocity of the crane tip from MRU rates (d/dt of eq. 4-5)."""
+    heave_rate = np.asarray(sensors['heave_rate_mps'], dtype=float)
+    vz = heave_rate
+    if lever_x_m:
+        vz = vz - np.asarray(sensors['pitch_rate_radps'], dtype=float) * lever_x_m
+    if lever_y_m:
+        vz = vz + np.asarray(sensors['roll_rate_radps'], dtype=float) * lever_y_m
+    return vz
+
+
+class Feedforward:
+    """u_ff = -gain * vz_tip / K, optionally low-pass filtered (time constant tc_s)."""
+
+    def __init__(self, rope_speed_gain_mps: float, lever_x_m: float = 0.0,
+                 lever_y_m: float = 0.0, gain: float = 1.0, filter_tc_s: float = 0.0):
+        if not rope_speed_gain_mps > 0:
+            raise ValueError(f'rope_speed_gain_mps must be > 0, got {rope_speed_gain_mps}')
+        self.k_mps = float(rope_speed_gain_mps)
+        self.lever_x_m = float(lever_x_m)
+        self.lever_y_m = float(lever_y_m)
+        self.gain = float(gain)
+        self.filter_tc_s = float(filter_tc_s)
+        self._state = None
+
+    def reset(self) -> None:
+        self._state = None
+
+    def __call__(self, sensors: dict, dt_s: float) -> np.ndarray:
+        u = -self.gain * crane_tip_vz_mps(sensors, self.lever_x_m, self.lever_y_m) / self.k_mps
+        if self.filter_tc_s > 0.0:
+            if self._state is None:
+                self._state = np.where(np.isfinite(u), u, 0.0)
+            else:
+                a = float(dt_s) / (self.filter_tc_s + float(dt_s))
+                self._state = np.where(np.isfinite(u), self._state + a * (u - self._state), self._state)
+            u = np.where(np.isfinite(u), self._state, u)
+        return u

@@ -1,0 +1,212 @@
+"""The heave-compensation control law (ROS-free): setpoint ramp + feedforward + PID.
+
+Per control period, for N independent loops at once (arrays of shape (N,)):
+
+  r       = ramp(setpoint_mps)                      setpoint.py, desired relative velocity
+  y       = relative_velocity_mps                   payload_vz - target_deck_vz (sensor)
+  e       = r - y                                   CONTRACTS.md: positive process gain
+  u_ff    = -gain * vz_tip / K                      feedforward.py (eq. 4-5, MRU rates)
+  [lo,hi] = [-L, L] intersected with [u_prev - s, u_prev + s]     output and rate limit
+  u_pid   = PID_eq15(e, dt) clamped to [lo - u_ff, hi - u_ff]     pid.py
+  u       = u_pid + u_ff                            (lies in [lo, hi])
+
+Passing the output *and* the rate limit to the PID as its clamp means its anti-windup
+(back calculation by default) sees every saturation the actuator command meets.
+
+Modes (the `mode` argument of step(), from the safety state machine, modes.py):
+  COMPENSATING  the law above. Entering it (from any other mode) restarts the PID with
+                its integral at the current output (0 after ARMED), primes the
+                derivative with the current measurement (no derivative kick) and starts
+                the setpoint ramp at 0 (the payload held relative to the deck), so
+                the output continues from where it was: bumpless, and in any case never
+                more than `max_output_step` per period.
+                With `open_loop` (the demo's --no-compensation baseline) it instead pays
+                the rope out at the ramped setpoint, open loop: u = r / K, no feedback,
+                no feedforward; same limits.
+  IDLE, ARMED   no compensation: the output returns to 0 under the rate limit.
+  HOLD, FAULT,  the safe state: output 0 at once (the servo amplifier closes the valve
+  STOP          and the brake holds the load), PID and ramp reset.
+Non-finite inputs: an element whose measurement (or, with feedforward, MRU rate) is
+not finite outputs 0 at once, its PID state is left untouched and `nonfinite` flags it;
+the node treats it as FAULT_NON_FINITE. The law never returns NaN.
+Gain changes (`set_gains`) are bumpless: the PID integral absorbs the change of the p
+and d terms, and the rate limit bounds whatever is left.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .feedforward import Feedforward, crane_tip_vz_mps
+from .pid import Pid
+from .settings import merge_law_settings, settings_from_yaml  # noqa: F401 (re-export)
+from .setpoint import SetpointRamp
+
+MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP')
+SAFE_MODES = ('HOLD', 'FAULT', 'STOP')
+
+
+class HeaveControlLaw:
+    """Setpoint ramp + optional feedforward + PID of eq. (15) -> spool command in [-1, 1].
+
+    settings: dict of law settings (settings.LAW_KEYS); missing keys come from
+      config/controller.yaml, unknown keys or bad values raise ConfigError. Pass
+      `base` to use another dict of complete settings instead of the YAML.
+    n: number of independent loops (the GA evaluates a population at once).
+    """
+
+    def __init__(self, settings: dict | None = None, n: int = 1, *, base: dict | None = None):
+        self.settings = merge_law_settings(settings, base)
+        s = self.settings
+        self.n = int(n)
+        if self.n < 1:
+            raise ValueError('n must be >= 1')
+        self.pid = Pid(s['kp'], s['ki'], s['kd'], u_min=-s['output_limit'], u_max=s['output_limit'],
+                       i_min=s['i_clamp_min'], i_max=s['i_clamp_max'], antiwindup=s['antiwindup'],
+                       tracking_time_constant_s=s['tracking_time_constant_s'],
+                       error_deadband=s['error_deadband_mps'], derivative_on=s['derivative_on'],
+                       derivative_filter_tc_s=s['derivative_filter_tc_s'])
+        self.ramp = SetpointRamp(s['setpoint_mps'], s['setpoint_ramp_mps2'], self.n)
+        self.ff = Feedforward(s['rope_speed_gain_mps'], s['ff_lever_arm_x_m'], s['ff_lever_arm_y_m'],
+                              s['feedforward_gain'], s['feedforward_filter_tc_s'])
+        self.feedforward_enabled = bool(s['feedforward_enabled'])
+        self.open_loop = bool(s['open_loop'])
+        self.output_limit = float(s['output_limit'])
+        self.max_output_step = float(s['max_output_step'])
+        self.reset()
+
+    # ------------------------------------------------------------------ config
+    @property
+    def gains(self) -> tuple:
+        return self.pid.kp, self.pid.ki, self.pid.kd
+
+    def set_gains(self, kp, ki, kd) -> None:
+        """Scalars or (N,) arrays; bumpless while compensating. ValueError if not finite."""
+        self.pid.set_gains(kp, ki, kd, bumpless=self.compensating)
+
+    def set_setpoint(self, setpoint_mps: float) -> None:
+        """New target; the ramp takes the setpoint there. ValueError if not finite."""
+        self.ramp.set_target(setpoint_mps)
+
+    def set_setpoint_ramp(self, ramp_mps2: float) -> None:
+        self.ramp.set_ramp(ramp_mps2)
+
+    def set_feedforward(self, enabled: bool, gain: float | None = None) -> None:
+        self.feedforward_enabled = bool(enabled)
+        if gain is not None:
+            self.ff.gain = float(gain)
+
+    def set_max_output_step(self, step: float) -> None:
+        if not step > 0:
+            raise ValueError(f'max_output_step must be > 0, got {step}')
+        self.max_output_step = float(step)
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        z = np.zeros(self.n)
+        self.output = z.copy()
+        self.pid.reset()
+        self.ramp.reset(0.0)
+        self.ff.reset()
+        self.compensating = False
+        self.mode = 'IDLE'
+        self.nonfinite = np.zeros(self.n, dtype=bool)
+        self.measurement = np.full(self.n, np.nan)
+        self.error = z.copy()
+        self.terms = {'p': z.copy(), 'i': z.copy(), 'd': z.copy(), 'ff': z.copy()}
+
+    @property
+    def setpoint(self) -> np.ndarray:
+        return self.ramp.value
+
+    def _vec(self, x) -> np.ndarray:
+        return np.broadcast_to(np.asarray(x, dtype=float), (self.n,))
+
+    def _zero_terms(self) -> None:
+        z = np.zeros(self.n)
+        self.terms = {'p': z, 'i': z.copy(), 'd': z.copy(), 'ff': z.copy()}
+        self.error = z.copy()
+
+    def _enter_compensation(self, y: np.ndarray) -> None:
+        self.pid.reset()
+        self.ff.reset()
+        self.ramp.reset(0.0)
+        self.pid.prime(self.ramp.value - y, y)
+        self.pid.set_integral(np.where(np.isfinite(self.output), self.output, 0.0))
+        self.compensating = True
+
+    # ------------------------------------------------------------------ step
+    def step(self, sensors: dict, dt_s: float, mode: str = 'COMPENSATING') -> np.ndarray:
+        """One control period. sensors: dict of scalars or (N,) arrays with at least
+        relative_velocity_mps (and heave_rate_mps, pitch_rate_radps, roll_rate_radps when
+        the feedforward is on). Returns the spool command, an (N,) array, never NaN."""
+        mode = str(mode).upper()
+        if mode not in MODES:
+            raise ValueError(f'unknown mode {mode!r}; expected one of {MODES}')
+        dt = float(dt_s)
+        if not np.isfinite(dt) or dt < 0:
+            raise ValueError(f'dt_s must be finite and >= 0, got {dt_s}')
+        self.mode = mode
+        y = self._vec(sensors['relative_velocity_mps'])
+        self.measurement = y.copy()
+
+        if mode in SAFE_MODES:
+            self.compensating = False
+            self.pid.reset()
+            self.ramp.reset(0.0)
+            self.output = np.zeros(self.n)
+            self.nonfinite = np.zeros(self.n, dtype=bool)
+            self._zero_terms()
+            return self.output.copy()
+
+        prev = self.output
+        step = self.max_output_step
+        lo = np.maximum(-self.output_limit, prev - step)
+        hi = np.minimum(self.output_limit, prev + step)
+
+        if mode != 'COMPENSATING':  # IDLE, ARMED: back to 0 under the rate limit
+            self.compensating = False
+            self.ramp.reset(0.0)
+            self.output = np.clip(np.zeros(self.n), lo, hi)
+            self.nonfinite = np.zeros(self.n, dtype=bool)
+            self._zero_terms()
+            return self.output.copy()
+
+        if not self.compensating:
+            self._enter_compensation(y)
+        r = self.ramp.step(dt).copy()
+
+        if self.open_loop:
+            u = np.clip(r / self.ff.k_mps, lo, hi)
+            self.nonfinite = np.zeros(self.n, dtype=bool)
+            self._zero_terms()
+            self.error = r - y
+            self.output = u
+            return u.copy()
+
+        if self.feedforward_enabled:
+            u_ff = self._vec(self.ff(sensors, dt))
+        else:
+            u_ff = np.zeros(self.n)
+        ok = np.isfinite(y) & np.isfinite(u_ff)
+        u_ff_s = np.where(ok, u_ff, 0.0)
+        e = r - y
+        e_in = np.where(ok, e, np.nan)  # the PID leaves the state of those elements untouched
+        u_pid = self._vec(self.pid.compute(e_in, dt, measurement=y, u_min=lo - u_ff_s,
+                                           u_max=hi - u_ff_s))
+        ok = ok & np.isfinite(u_pid)
+        u = np.where(ok, np.clip(np.where(ok, u_pid, 0.0) + u_ff_s, lo, hi), 0.0)
+        self.nonfinite = ~ok
+        self.error = np.where(ok, e, np.nan)
+        self.terms = {
+            'p': np.where(ok, self._vec(self.pid.p_term), 0.0),
+            'i': self._vec(self.pid.i_term).copy(),
+            'd': np.where(ok, self._vec(self.pid.d_term), 0.0),
+            'ff': u_ff_s,
+        }
+        self.output = u
+        return u.copy()
+
+
+def crane_tip_velocity(sensors: dict, settings: dict) -> np.ndarray:
+    """vz of the crane tip the feedforward uses (for reports and tests)."""
+    return crane_tip_vz_mps(sensors, settings['ff_lever_arm_x_m'], settings['ff_lever_arm_y_m'])

@@ -1,0 +1,179 @@
+"""The controller's settings: one table of every key (type, range, unit, meaning).
+
+Values live in config/controller.yaml (ROS params-file format, `controller:
+ros__parameters:`), the single source of defaults; this table holds types, ranges and
+documentation only. The same keys are the ROS parameters of the `controller` node and
+the `settings` of `HeaveControlLaw` (scope 'law'); scope 'node' keys only concern the
+ROS shell (loop rate, watchdogs, fault limits). ROS-free.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from hcs_common.config import ConfigError, Field, Schema, load_yaml
+from hcs_common import paths
+
+NODE_NAME = 'controller'
+ANTIWINDUP = ('none', 'back_calculation', 'conditional_integration')
+DERIVATIVE_ON = ('error', 'measurement')
+TRIGGERS = ('measurement', 'timer')
+
+
+@dataclass(frozen=True)
+class Setting:
+    name: str
+    kind: str                # 'double' | 'int' | 'bool' | 'string'
+    doc: str
+    min: float | None = None
+    max: float | None = None
+    choices: tuple | None = None
+    dynamic: bool = False    # may change at run time (else read-only parameter)
+    scope: str = 'law'       # 'law' (HeaveControlLaw) or 'node' (ROS shell only)
+    min_exclusive: bool = False
+
+
+SETTINGS: tuple[Setting, ...] = (
+    # --- PID of eq. (15), parallel form (the standard form converts: ki = kp/t_i, kd = kp*t_d)
+    Setting('kp', 'double', 'proportional gain [spool per m/s of velocity error]', 0.0, 50.0, dynamic=True),
+    Setting('ki', 'double', 'integral gain [spool per m of integrated velocity error]', 0.0, 500.0, dynamic=True),
+    Setting('kd', 'double', 'derivative gain [spool per m/s^2]', 0.0, 5.0, dynamic=True),
+    Setting('antiwindup', 'string', 'anti-windup strategy (control_toolbox names)', choices=ANTIWINDUP),
+    Setting('tracking_time_constant_s', 'double',
+            'back-calculation tracking time constant; 0 = control_toolbox default (kp/ki or sqrt(kd/ki))',
+            0.0, 100.0),
+    Setting('i_clamp_min', 'double', 'lower clamp of the integral state [spool]', -10.0, 0.0),
+    Setting('i_clamp_max', 'double', 'upper clamp of the integral state [spool]', 0.0, 10.0),
+    Setting('error_deadband_mps', 'double', '|error| at or below this does not integrate [m/s]', 0.0, 1.0),
+    Setting('derivative_on', 'string', "derivative of the 'error' or of the 'measurement' (no setpoint kick)",
+            choices=DERIVATIVE_ON),
+    Setting('derivative_filter_tc_s', 'double', 'first-order derivative filter time constant; 0 = none [s]',
+            0.0, 1.0),
+    # --- output
+    Setting('output_limit', 'double', 'maximum |spool command| (1 = full spool opening)', 0.0, 1.0,
+            min_exclusive=True),
+    Setting('max_output_step', 'double',
+            'maximum change of the spool command per control period (rate limit; HOLD/FAULT/STOP '
+            'still cut to 0 at once)', 0.0, 2.0, dynamic=True, min_exclusive=True),
+    # --- setpoint
+    Setting('setpoint_mps', 'double',
+            'desired payload velocity relative to the target deck (lowering < 0) [m/s]', -3.0, 3.0,
+            dynamic=True),
+    Setting('setpoint_ramp_mps2', 'double', 'setpoint rate limit [m/s^2]', 0.0, 100.0, dynamic=True,
+            min_exclusive=True),
+    # --- feedforward of the crane tip vertical velocity (MRU)
+    Setting('feedforward_enabled', 'bool', 'add u_ff = -gain * vz_tip / K (feedforward.py)', dynamic=True),
+    Setting('feedforward_gain', 'double', 'share of the crane-tip velocity fed forward', 0.0, 2.0,
+            dynamic=True),
+    Setting('feedforward_filter_tc_s', 'double', 'low-pass on the feedforward; 0 = none [s]', 0.0, 1.0),
+    Setting('ff_lever_arm_x_m', 'double', 'crane tip x from the MRU reference point, vessel frame [m]',
+            -300.0, 300.0),
+    Setting('ff_lever_arm_y_m', 'double', 'crane tip y from the MRU reference point, vessel frame [m]',
+            -300.0, 300.0),
+    Setting('rope_speed_gain_mps', 'double',
+            'K: rope speed at full spool opening (spool-to-rope-speed gain) [m/s]', 0.0, 20.0,
+            min_exclusive=True),
+    Setting('open_loop', 'bool',
+            'uncompensated baseline: in COMPENSATING pay out at setpoint/K open loop, no feedback'),
+    # --- ROS shell only
+    Setting('loop_rate_hz', 'double', 'control loop rate on the steady clock [Hz]', 10.0, 2000.0, scope='node'),
+    Setting('trigger', 'string',
+            "'measurement': step when a WinchState arrives (timer catches missed periods); "
+            "'timer': step on the steady timer only", choices=TRIGGERS, scope='node'),
+    Setting('watchdog_periods', 'double', 'input timeout in control periods (when *_timeout_s = 0)',
+            1.0, 1000.0, scope='node'),
+    Setting('mru_timeout_s', 'double', 'MRU input timeout; 0 = watchdog_periods / loop_rate_hz [s]',
+            0.0, 10.0, scope='node'),
+    Setting('sensor_timeout_s', 'double', 'winch sensor input timeout; 0 = watchdog_periods / loop_rate_hz [s]',
+            0.0, 10.0, scope='node'),
+    Setting('rope_length_min_m', 'double', 'FAULT below this rope length [m]', 0.0, 10000.0, scope='node'),
+    Setting('rope_length_max_m', 'double', 'FAULT above this rope length [m]', 0.0, 10000.0, scope='node'),
+    Setting('rope_speed_max_mps', 'double', 'FAULT above this |rope speed| [m/s]', 0.0, 100.0, scope='node'),
+    Setting('load_pressure_max_pa', 'double', 'FAULT above this |load pressure| [Pa]', 0.0, 1e9, scope='node'),
+    Setting('supply_pressure_max_pa', 'double', 'FAULT above this supply pressure [Pa]', 0.0, 1e9, scope='node'),
+    Setting('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0, scope='node'),
+)
+
+BY_NAME = {s.name: s for s in SETTINGS}
+LAW_KEYS = tuple(s.name for s in SETTINGS if s.scope == 'law')
+NODE_KEYS = tuple(s.name for s in SETTINGS if s.scope == 'node')
+GAIN_KEYS = ('kp', 'ki', 'kd')
+
+_PY = {'double': float, 'int': int, 'bool': bool, 'string': str}
+
+
+def _field(s: Setting) -> Field:
+    return Field(_PY[s.kind], min=s.min, max=s.max, choices=s.choices,
+                 min_exclusive=s.min_exclusive, doc=s.doc)
+
+
+def schema(keys=None) -> Schema:
+    keys = tuple(BY_NAME) if keys is None else tuple(keys)
+    return Schema({k: _field(BY_NAME[k]) for k in keys})
+
+
+def check(name: str, value) -> str | None:
+    """Why `value` is not acceptable for setting `name` (None when it is)."""
+    s = BY_NAME.get(name)
+    if s is None:
+        return f'unknown setting {name!r}'
+    try:
+        from hcs_common.config import check_value
+        check_value(value, _field(s), None, name)
+    except ConfigError as exc:
+        return exc.problem
+    return None
+
+
+def default_yaml_path() -> Path:
+    return paths.config_dir() / f'{NODE_NAME}.yaml'
+
+
+def load_parameters(path: str | Path | None = None, node_name: str = NODE_NAME) -> dict:
+    """The `ros__parameters` of `node_name` in a ROS params file, validated (all keys)."""
+    path = Path(path) if path is not None else default_yaml_path()
+    data = load_yaml(path)
+    section = None
+    for key in (node_name, f'/{node_name}', '/**', '**'):
+        if key in data:
+            section = data[key]
+            break
+    if not isinstance(section, dict) or 'ros__parameters' not in section:
+        raise ConfigError(path, f'{node_name}.ros__parameters', 'missing section')
+    params = dict(section['ros__parameters'])
+    params.pop('use_sim_time', None)
+    out = schema().validate(params, path, f'{node_name}.ros__parameters')
+    _check_consistency(out, path)
+    return out
+
+
+def _check_consistency(s: dict, source) -> None:
+    if 'rope_length_min_m' in s and s['rope_length_min_m'] >= s['rope_length_max_m']:
+        raise ConfigError(source, 'rope_length_min_m', 'must be < rope_length_max_m')
+
+
+def settings_from_yaml(path: str | Path | None = None) -> dict:
+    """HeaveControlLaw settings (the 'law' keys) from config/controller.yaml."""
+    params = load_parameters(path)
+    return {k: params[k] for k in LAW_KEYS}
+
+
+def merge_law_settings(overrides: dict | None, base: dict | None = None, source=None) -> dict:
+    """Law settings: `overrides` over `base` (default: config/controller.yaml), validated."""
+    base = settings_from_yaml() if base is None else dict(base)
+    merged = dict(base)
+    for k, v in (overrides or {}).items():
+        if k not in LAW_KEYS:
+            raise ConfigError(source, k, f'unknown law setting (expected one of: {", ".join(LAW_KEYS)})')
+        merged[k] = v
+    missing = [k for k in LAW_KEYS if k not in merged]
+    if missing:
+        raise ConfigError(source, missing[0], 'missing law setting')
+    out = schema(LAW_KEYS).validate(merged, source)
+    if out['i_clamp_min'] > out['i_clamp_max']:
+        raise ConfigError(source, 'i_clamp_min', 'must be <= i_clamp_max')
+    for k in ('kp', 'ki', 'kd'):
+        if not math.isfinite(out[k]):
+            raise ConfigError(source, k, 'must be finite')
+    return out

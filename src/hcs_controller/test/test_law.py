@@ -1,0 +1,192 @@
+"""HeaveControlLaw: limits, modes, bumpless transfer, feedforward, batch = singles."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings as hsettings, strategies as st
+
+from hcs_common.config import ConfigError
+from hcs_controller.feedforward import crane_tip_vz_mps
+from hcs_controller.law import HeaveControlLaw
+from hcs_controller.settings import LAW_KEYS, settings_from_yaml
+from hcs_controller.setpoint import SetpointRamp
+
+DT = 0.005
+
+
+def sensors(y, heave_rate=0.0, roll_rate=0.0, pitch_rate=0.0):
+    return {'relative_velocity_mps': y, 'heave_rate_mps': heave_rate,
+            'roll_rate_radps': roll_rate, 'pitch_rate_radps': pitch_rate}
+
+
+class FirstOrderWinch:
+    """Toy plant for unit tests only: y = d(t) + v, dv/dt = (K u - v) / tau."""
+
+    def __init__(self, n=1, k=1.0, tau=0.05):
+        self.v = np.zeros(n)
+        self.k, self.tau = k, tau
+
+    def step(self, u, dt):
+        self.v = self.v + dt / self.tau * (self.k * u - self.v)
+
+
+def run(law, seconds, mode_at, n=1, amp=0.35, w=1.4):
+    plant = FirstOrderWinch(n, k=law.settings['rope_speed_gain_mps'])
+    ys, us = [], []
+    for k in range(int(seconds / DT)):
+        t = k * DT
+        tip = amp * np.cos(w * t)
+        y = tip + plant.v
+        u = law.step(sensors(y, heave_rate=tip), DT, mode_at(t))
+        plant.step(u, DT)
+        ys.append(np.array(y, dtype=float))
+        us.append(u)
+    return np.array(ys), np.array(us)
+
+
+def comp_after(t0):
+    return lambda t: 'ARMED' if t < t0 else 'COMPENSATING'
+
+
+def test_settings_come_from_the_yaml_and_are_validated():
+    s = settings_from_yaml()
+    assert set(s) == set(LAW_KEYS)
+    assert HeaveControlLaw().settings == s
+    with pytest.raises(ConfigError, match='unknown law setting'):
+        HeaveControlLaw({'kpp': 1.0})
+    with pytest.raises(ConfigError, match='kp'):
+        HeaveControlLaw({'kp': math.nan})
+    with pytest.raises(ConfigError, match='antiwindup'):
+        HeaveControlLaw({'antiwindup': 'clamping'})
+    with pytest.raises(ConfigError, match='output_limit'):
+        HeaveControlLaw({'output_limit': 1.5})
+
+
+def test_tracks_setpoint_and_rejects_disturbance_with_feedforward():
+    for ff, tol in ((False, 0.05), (True, 0.005)):
+        law = HeaveControlLaw({'feedforward_enabled': ff})
+        ys, _ = run(law, 40, comp_after(2.0))
+        tail = ys[-int(10 / DT):, 0]
+        assert abs(tail.mean() + 0.3) < 0.003
+        assert np.abs(tail + 0.3).max() < tol
+
+
+def test_output_and_rate_limits_hold_always():
+    law = HeaveControlLaw({'kp': 40.0, 'ki': 400.0, 'max_output_step': 0.02, 'output_limit': 0.8})
+    _, us = run(law, 20, comp_after(1.0), amp=2.0)
+    assert np.abs(us).max() <= 0.8 + 1e-12
+    assert np.abs(np.diff(us[:, 0])).max() <= 0.02 + 1e-12
+
+
+def test_bumpless_entry_and_gain_change():
+    law = HeaveControlLaw({'max_output_step': 0.05})
+    # large error at entry: the output may only ramp
+    law.step(sensors(0.4), DT, 'ARMED')
+    u1 = law.step(sensors(0.4), DT, 'COMPENSATING')
+    assert abs(u1[0]) <= 0.05 + 1e-12
+    # steady state, then change gains: the output keeps going smoothly
+    ys, us = run(law := HeaveControlLaw(), 20, comp_after(1.0), amp=0.0)
+    before = law.output.copy()
+    law.set_gains(3.0, 40.0, 0.01)
+    u = law.step(sensors(ys[-1]), DT, 'COMPENSATING')
+    assert abs(u[0] - before[0]) < 0.01
+
+
+def test_modes_hold_is_immediate_armed_ramps_down():
+    law = HeaveControlLaw({'max_output_step': 0.01})
+    law.output = np.array([0.5])
+    law.compensating = True
+    assert law.step(sensors(0.0), DT, 'HOLD')[0] == 0.0
+    law.output = np.array([0.5])
+    u = law.step(sensors(0.0), DT, 'ARMED')
+    assert u[0] == pytest.approx(0.49)
+    for mode in ('FAULT', 'STOP'):
+        law.output = np.array([0.5])
+        assert law.step(sensors(0.0), DT, mode)[0] == 0.0
+    assert law.step(sensors(0.0), DT, 'IDLE')[0] == 0.0
+    with pytest.raises(ValueError):
+        law.step(sensors(0.0), DT, 'TURBO')
+
+
+def test_open_loop_pays_out_at_the_setpoint_speed():
+    law = HeaveControlLaw({'open_loop': True, 'rope_speed_gain_mps': 0.75})
+    for _ in range(int(5 / DT)):
+        u = law.step(sensors(0.123), DT, 'COMPENSATING')
+    assert u[0] == pytest.approx(-0.3 / 0.75)
+    assert law.step(sensors(0.0), DT, 'ARMED')[0] > u[0]  # ramps back towards 0
+
+
+def test_setpoint_ramp():
+    ramp = SetpointRamp(-0.3, 0.15, n=1)
+    vals = [ramp.step(0.1)[0] for _ in range(30)]
+    assert vals[0] == pytest.approx(-0.015)
+    assert vals[19] == pytest.approx(-0.3) and vals[-1] == -0.3
+    assert np.all(np.diff(vals) <= 0)
+    with pytest.raises(ValueError):
+        ramp.set_target(math.nan)
+    law = HeaveControlLaw()
+    with pytest.raises(ValueError):
+        law.set_setpoint(math.inf)
+
+
+def test_feedforward_tip_velocity_and_sign():
+    s = sensors(0.0, heave_rate=0.2, roll_rate=0.01, pitch_rate=0.02)
+    # eq. 4-5: vz = heave_rate - pitch_rate * x + roll_rate * y
+    assert crane_tip_vz_mps(s, 10.0, 5.0) == pytest.approx(0.2 - 0.2 + 0.05)
+    law = HeaveControlLaw({'feedforward_enabled': True, 'kp': 0.0, 'ki': 0.0, 'kd': 0.0,
+                           'rope_speed_gain_mps': 0.5, 'ff_lever_arm_x_m': 10.0,
+                           'max_output_step': 2.0})
+    law.step(s, DT, 'ARMED')
+    u = law.step(s, DT, 'COMPENSATING')
+    # pitch cancels heave at the tip (x = 10 m): no feedforward
+    assert law.terms['ff'][0] == pytest.approx(-(0.2 - 0.2) / 0.5)
+    s2 = sensors(0.0, heave_rate=0.1)
+    u = law.step(s2, DT, 'COMPENSATING')  # tip going up 0.1 m/s: pay out at 0.1 / K
+    assert u[0] == pytest.approx(-0.1 / 0.5)
+
+
+def test_non_finite_input_outputs_zero_and_is_flagged():
+    law = HeaveControlLaw(n=3)
+    y = np.array([0.0, 0.0, 0.0])
+    for _ in range(100):
+        law.step(sensors(y + 0.1), DT, 'COMPENSATING')
+    i_before = law.pid.i_term.copy()
+    u = law.step(sensors(np.array([0.1, np.nan, np.inf])), DT, 'COMPENSATING')
+    assert np.all(np.isfinite(u)) and u[1] == 0.0 and u[2] == 0.0
+    np.testing.assert_array_equal(law.nonfinite, [False, True, True])
+    assert law.pid.i_term[1] == i_before[1]
+    ff = HeaveControlLaw({'feedforward_enabled': True})
+    u = ff.step(sensors(0.0, heave_rate=math.nan), DT, 'COMPENSATING')
+    assert u[0] == 0.0 and ff.nonfinite[0]
+
+
+def test_batch_equals_single_runs():
+    kp = np.array([0.5, 1.0, 2.0])
+    ki = np.array([5.0, 20.0, 40.0])
+    kd = np.array([0.0, 0.01, 0.02])
+    batch = HeaveControlLaw({'feedforward_enabled': True}, n=3)
+    batch.set_gains(kp, ki, kd)
+    ys, us = run(batch, 10, comp_after(1.0), n=3)
+    for k in range(3):
+        single = HeaveControlLaw({'feedforward_enabled': True, 'kp': kp[k], 'ki': ki[k], 'kd': kd[k]})
+        ys1, us1 = run(single, 10, comp_after(1.0))
+        np.testing.assert_allclose(us1[:, 0], us[:, k], rtol=0, atol=1e-12)
+
+
+@hsettings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(
+    st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-5, 5)),
+    st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-5, 5)),
+    st.sampled_from(['IDLE', 'ARMED', 'COMPENSATING', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP']),
+    st.sampled_from([0.0, 0.001, 0.005, 0.05])), min_size=1, max_size=60),
+    st.booleans())
+def test_never_nan_never_beyond_limits(samples, ff):
+    law = HeaveControlLaw({'feedforward_enabled': ff, 'kp': 5.0, 'ki': 100.0, 'kd': 0.1,
+                           'max_output_step': 0.05})
+    prev = 0.0
+    for y, hr, mode, dt in samples:
+        u = law.step(sensors(y, heave_rate=hr), dt, mode)[0]
+        assert math.isfinite(u) and abs(u) <= 1.0
+        if u != 0.0:  # only the cut to the safe state 0 may exceed the step
+            assert abs(u - prev) <= 0.05 + 1e-12
+        prev = u
