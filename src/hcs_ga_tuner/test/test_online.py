@@ -1,0 +1,128 @@
+"""OnlineTuner decision logic on an analytic model (no plant, no ROS)."""
+import math
+
+import numpy as np
+import pytest
+
+from hcs_common.config import ConfigError
+from hcs_ga_tuner.objective import Scores
+from hcs_ga_tuner.online import OnlineTuner, TunerConfig
+from hcs_ga_tuner.sea_state import SeaState
+
+OPT = np.array([4.0, 30.0, 0.1])
+
+
+class QuadraticModel:
+    """J = |(g - opt) / scale|^2 + 0.1 * freq; 'overshoot' grows with kp (reject kp > 7)."""
+
+    def __init__(self, sea):
+        self.sea = sea
+        self.calls = 0
+
+    def score(self, g):
+        g = np.atleast_2d(g)
+        self.calls += 1
+        j = np.sum(((g - OPT) / np.array([10.0, 100.0, 0.5])) ** 2, axis=1) + 0.1 * self.sea.dominant_freq_radps
+        os_frac = np.maximum(0.0, (g[:, 0] - 7.0) / 10.0)
+        acc = os_frac <= 0.0
+        n = len(j)
+        z = np.zeros(n)
+        return Scores(j, z, z, z, z, os_frac, z, z, np.ones(n, bool), z, acc,
+                      ['' if a else 'overshoot' for a in acc])
+
+
+def sea(f=1.4, a=0.5):
+    return SeaState(f, a, a / math.sqrt(2), 60.0, 600)
+
+
+def make(**kw):
+    cfg = TunerConfig(population_size=20, generations_per_run=8, **kw)
+    clock = [0.0]
+    t = OnlineTuner(cfg, QuadraticModel, clock=lambda: clock[0])
+    return t, clock
+
+
+def test_no_model_before_a_sea_estimate_and_rebuild_only_on_change():
+    t, _ = make()
+    assert not t.has_model
+    with pytest.raises(RuntimeError):
+        t.generation()
+    assert t.update_sea(sea())
+    assert t.has_model and t.model_revision == 1
+    assert not t.update_sea(sea(1.45, 0.52))      # within 10 % / 25 %
+    assert t.update_sea(sea(0.7, 0.5))             # frequency halved
+    assert t.update_sea(sea(0.7, 0.8))             # amplitude +60 %
+    assert t.model_revision == 3
+    assert not t.update_sea(SeaState(math.nan, 0.0, 0.0, 1.0, 1))
+
+
+def test_proposes_a_better_accepted_candidate_only_while_compensating():
+    t, _ = make()
+    t.set_active((9.0, 90.0, 0.4))                 # poor gains (and rejected: kp > 7)
+    t.update_sea(sea())
+    gains, why = t.proposal('COMPENSATING')
+    assert gains is None and 'acceptance' in why
+    for _ in range(8):
+        rep = t.generation()
+    assert math.isfinite(rep.active_objective) and rep.champion_objective < rep.active_objective
+    assert rep.champion_gains[0] <= 7.0            # only accepted candidates are champions
+    gains, why = t.proposal('ARMED')
+    assert gains is None and 'COMPENSATING' in why
+    gains, why = t.proposal('COMPENSATING')
+    assert gains == rep.champion_gains
+    # once active, nothing better by the margin -> no proposal
+    t.set_active(gains)
+    assert t.proposal('COMPENSATING')[0] is None       # not yet scored
+    t.generation()
+    g2, why = t.proposal('COMPENSATING')
+    assert g2 is None or t.champion_objective < t.active_objective * 0.95
+
+
+def test_push_when_not_compensating_is_configurable():
+    t, _ = make(push_only_when_compensating=False)
+    t.set_active((9.0, 90.0, 0.4))
+    t.update_sea(sea())
+    for _ in range(3):
+        t.generation()
+    assert t.proposal('IDLE')[0] is not None
+
+
+def test_run_ends_after_the_configured_generations_and_reruns_after_the_period():
+    t, clock = make(rerun_period_s=30.0)
+    t.set_active((2.0, 10.0, 0.0))
+    t.update_sea(sea())
+    n = 0
+    while t.running:
+        t.generation()
+        n += 1
+    assert n == 8
+    clock[0] += 29.0
+    assert not t.running
+    clock[0] += 2.0
+    assert t.running and t.runs == 2
+
+
+def test_seeded_and_reproducible():
+    a, _ = make(seed=5)
+    b, _ = make(seed=5)
+    for t in (a, b):
+        t.set_active((2.0, 10.0, 0.0))
+        t.update_sea(sea())
+    ra = [a.generation().best_objective for _ in range(5)]
+    rb = [b.generation().best_objective for _ in range(5)]
+    assert ra == rb
+
+
+@pytest.mark.parametrize('kw, key', [
+    ({'bounds': {'kp': (1.0, 0.0), 'ki': (0.0, 1.0), 'kd': (0.0, 1.0)}}, 'bounds.kp'),
+    ({'bounds': {'kp': (0.0, float('nan')), 'ki': (0.0, 1.0), 'kd': (0.0, 1.0)}}, 'bounds.kp'),
+    ({'bounds': {'kp': (0.0, 1.0), 'ki': (0.0, 1.0)}}, 'bounds'),
+    ({'population_size': 0}, 'population_size'),
+    ({'algorithm': 'annealing'}, 'algorithm'),
+    ({'improvement_margin': -0.1}, 'improvement_margin'),
+    ({'ga_params': {'mutation_max': 0.1, 'mutation_control': 0.2}}, 'mutation_control'),
+])
+def test_bad_configuration_fails_at_start(kw, key):
+    with pytest.raises(ConfigError) as err:
+        TunerConfig(**kw)
+    assert err.value.key == key
