@@ -1,0 +1,167 @@
+"""The controller's safety state machine (ROS-free).
+
+Modes (CONTRACTS.md, DBC enum order): IDLE, ARMED, COMPENSATING, HOLD, FAULT, STOP.
+HOLD, FAULT and STOP mean spool 0 and brake engaged.
+
+Automatic transitions, evaluated every control period from the active conditions
+(bit flags, the FAULT_* constants of hcs_msgs/ControllerStatus):
+  E-stop active                        any mode        -> STOP   (latched)
+  a fault condition (FAULT_FLAGS)      any but STOP    -> FAULT  (latched)
+  an input timeout (TIMEOUT_FLAGS)     ARMED, COMPENSATING -> HOLD (stays until re-armed)
+  In IDLE a timeout only blocks arming (before the first sensor sample arrives every
+  input counts as timed out, and the controller waits in IDLE).
+Requested transitions (SetMode service):
+  ARMED         from IDLE; from COMPENSATING (stop compensating); from HOLD (re-arm);
+                only while no condition is active
+  COMPENSATING  from ARMED only, while no condition is active
+  IDLE          from ARMED, COMPENSATING
+  HOLD          from IDLE, ARMED, COMPENSATING (operator hold)
+  STOP          from any mode (operator stop, latched like an E-stop)
+  RESET         HOLD, FAULT, STOP -> IDLE, only when the cause is gone (no condition
+                active, E-stop released); clears the latched causes
+  Requesting the current mode succeeds and changes nothing. Everything else is
+  refused with a message saying why.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+
+class Mode(IntEnum):
+    IDLE = 0
+    ARMED = 1
+    COMPENSATING = 2
+    HOLD = 3
+    FAULT = 4
+    STOP = 5
+
+
+# bit flags, identical to hcs_msgs/msg/ControllerStatus FAULT_* constants
+FAULT_MRU_TIMEOUT = 1
+FAULT_SENSOR_TIMEOUT = 2
+FAULT_NON_FINITE = 4
+FAULT_INVALID_STATUS = 8
+FAULT_ROPE_LENGTH = 16
+FAULT_ROPE_SPEED = 32
+FAULT_OVER_PRESSURE = 64
+FAULT_ESTOP = 128
+FAULT_BAD_SETPOINT = 256
+
+FLAG_NAMES = {
+    FAULT_MRU_TIMEOUT: 'MRU_TIMEOUT',
+    FAULT_SENSOR_TIMEOUT: 'SENSOR_TIMEOUT',
+    FAULT_NON_FINITE: 'NON_FINITE',
+    FAULT_INVALID_STATUS: 'INVALID_STATUS',
+    FAULT_ROPE_LENGTH: 'ROPE_LENGTH',
+    FAULT_ROPE_SPEED: 'ROPE_SPEED',
+    FAULT_OVER_PRESSURE: 'OVER_PRESSURE',
+    FAULT_ESTOP: 'ESTOP',
+    FAULT_BAD_SETPOINT: 'BAD_SETPOINT',
+}
+TIMEOUT_FLAGS = FAULT_MRU_TIMEOUT | FAULT_SENSOR_TIMEOUT
+FAULT_FLAGS = (FAULT_NON_FINITE | FAULT_INVALID_STATUS | FAULT_ROPE_LENGTH | FAULT_ROPE_SPEED
+               | FAULT_OVER_PRESSURE | FAULT_BAD_SETPOINT)
+SAFE_MODES = (Mode.HOLD, Mode.FAULT, Mode.STOP)
+REQUESTS = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'STOP', 'RESET')
+
+
+def flag_names(flags: int) -> list[str]:
+    return [name for bit, name in FLAG_NAMES.items() if flags & bit]
+
+
+@dataclass
+class Transition:
+    old: Mode
+    new: Mode
+    reason: str
+
+
+class ModeMachine:
+    """State machine; `update(active)` each period, `request(name)` from the service."""
+
+    def __init__(self):
+        self.mode = Mode.IDLE
+        self.active = 0          # conditions present now
+        self.latched = 0         # causes of the current HOLD/FAULT/STOP, until RESET
+        self.reason = 'start'
+        self.transitions = 0
+
+    @property
+    def flags(self) -> int:
+        """What the status reports: active conditions and latched causes."""
+        return self.active | self.latched
+
+    def _go(self, new: Mode, reason: str) -> Transition | None:
+        if new == self.mode:
+            return None
+        t = Transition(self.mode, new, reason)
+        self.mode = new
+        self.reason = reason
+        self.transitions += 1
+        return t
+
+    def update(self, active: int) -> Transition | None:
+        """Apply the automatic transitions for the conditions active now."""
+        self.active = int(active)
+        if self.active & FAULT_ESTOP:
+            self.latched |= FAULT_ESTOP
+            return self._go(Mode.STOP, 'E-stop')
+        if self.mode == Mode.STOP:
+            return None
+        faults = self.active & FAULT_FLAGS
+        if faults:
+            self.latched |= faults
+            return self._go(Mode.FAULT, 'fault: ' + ', '.join(flag_names(faults)))
+        timeouts = self.active & TIMEOUT_FLAGS
+        if timeouts and self.mode in (Mode.ARMED, Mode.COMPENSATING):
+            self.latched |= timeouts
+            return self._go(Mode.HOLD, 'input timeout: ' + ', '.join(flag_names(timeouts)))
+        return None
+
+    def request(self, name: str) -> tuple[bool, str]:
+        """Operator request; returns (success, message)."""
+        req = str(name).strip().upper()
+        if req not in REQUESTS:
+            return False, f'unknown mode {name!r}; valid: {", ".join(REQUESTS)}'
+        cur = self.mode
+        blocking = self.active
+        why = ', '.join(flag_names(blocking))
+        if req == 'STOP':
+            self._go(Mode.STOP, 'operator STOP')
+            return True, 'STOP (latched until RESET)'
+        if req == 'RESET':
+            if cur not in SAFE_MODES:
+                return True, f'nothing to reset in {cur.name}'
+            if blocking:
+                return False, f'cannot RESET {cur.name}: cause still present ({why})'
+            self.latched = 0
+            self._go(Mode.IDLE, 'RESET')
+            return True, f'{cur.name} -> IDLE'
+        target = Mode[req]
+        if target == cur:
+            return True, f'already {cur.name}'
+        if cur in (Mode.FAULT, Mode.STOP):
+            return False, f'{cur.name} is latched: RESET first (when the cause is gone)'
+        if target == Mode.HOLD:
+            self._go(Mode.HOLD, 'operator HOLD')
+            return True, f'{cur.name} -> HOLD'
+        if target == Mode.IDLE:
+            if cur == Mode.HOLD:
+                return False, 'HOLD: RESET (-> IDLE) or re-arm (-> ARMED)'
+            self._go(Mode.IDLE, 'operator IDLE')
+            return True, f'{cur.name} -> IDLE'
+        if target == Mode.ARMED:
+            if blocking:
+                return False, f'cannot arm: {why}'
+            if cur == Mode.HOLD:
+                self.latched = 0
+            self._go(Mode.ARMED, 'operator ARMED')
+            return True, f'{cur.name} -> ARMED'
+        # COMPENSATING
+        if cur != Mode.ARMED:
+            return False, f'COMPENSATING only from ARMED (now {cur.name}): arm first'
+        if blocking:
+            return False, f'cannot compensate: {why}'
+        self._go(Mode.COMPENSATING, 'operator COMPENSATING')
+        return True, 'ARMED -> COMPENSATING'
