@@ -1,0 +1,61 @@
+# Parameters of the `tuner` node (hcs_ga_tuner/tuner): the online GA tuner of section 4.2.
+# Types, ranges and meaning of every key: src/hcs_ga_tuner/hcs_ga_tuner/node.py (SPECS).
+# SI units in the names. Values live here only.
+tuner:
+  ros__parameters:
+    # --- model: the base scenario supplies vessels, payload, rope and set point; its sea
+    # is replaced by a harmonic sea at the estimated frequency and amplitude
+    scenario: paper_case1
+    controller_node: controller
+    controller_params_file: ''       # '' = config/controller.yaml (law settings of the model)
+    horizon_s: 30.0                  # simulated horizon per evaluation
+    model_control_dt_s: 0.005        # the controller's 200 Hz
+    model_seed: 0
+    # --- GA (improved = section 4.2.2; traditional = the paper's baseline)
+    algorithm: improved
+    population_size: 30
+    generations_per_run: 10          # the paper: <= 10 generations
+    seed: 0
+    # real-coded chromosome (kp, ki, kd), section 4.2.1; inside the controller's ranges
+    kp_min: 0.0
+    kp_max: 10.0
+    ki_min: 0.0
+    ki_max: 100.0
+    kd_min: 0.0
+    kd_max: 0.5
+    mutation_max: 0.5                # A of eq. (18)
+    mutation_control: 0.25           # delta of eq. (18)
+    mutation_scale: 0.05             # Gaussian step, fraction of each gene's range
+    selection_quantile: 0.1          # fitness transform f = 1/(1 + (J - J_best)/(Q_q(J) - J_best))
+    crossover_rate: 0.8              # traditional GA only
+    mutation_rate: 0.05              # traditional GA only
+    # --- objective J = w_e mean|e| + w_de mean|de/dt| + w_iae IAE + w_os overshoot-IAE
+    weight_abs_error: 1.0
+    weight_abs_error_rate: 0.01
+    weight_iae: 0.05
+    weight_overshoot: 0.5
+    infeasible_penalty: 1.0          # J x 2 for candidates failing acceptance
+    # --- acceptance before a push
+    improvement_margin: 0.05         # best accepted J must be 5 % below the active gains' J
+    max_overshoot: 0.02              # paper: overshoot < 2 %
+    max_saturation_fraction: 0.05
+    growth_limit: 1.5
+    # --- sea-state estimate from the MRU heave
+    sea_window_s: 60.0
+    sea_min_window_s: 20.0
+    sea_min_freq_radps: 0.2
+    sea_max_freq_radps: 6.0
+    sea_change_freq_fraction: 0.1    # rebuild the model and restart the GA beyond these
+    sea_change_amplitude_fraction: 0.25
+    rerun_period_s: 120.0            # new GA run this long after one ended (0 = never)
+    # --- pushing the gains to the controller
+    push_only_when_compensating: true
+    service_timeout_s: 2.0
+    confirm_timeout_s: 2.0
+    retry_backoff_initial_s: 1.0
+    retry_backoff_max_s: 30.0
+    # --- reporting and CPU share
+    report_idle_period_s: 1.0
+    generation_pause_s: 0.0
+    worker_nice: 10
+    diagnostics_period_s: 1.0

@@ -1,0 +1,385 @@
+"""`tuner` node: the asynchronous online GA tuner (thin rclpy shell).
+
+Subscribes /hcs/mru/motion (sea-state estimate from the MRU heave),
+/hcs/winch/state (relative velocity, for the log) and /hcs/controller/status (the
+active gains and the mode). A worker thread -- never the executor, and a separate
+process from the controller, so the control loop is never blocked -- runs the GA
+of ``online.OnlineTuner`` on the batch plant model built for the estimated sea
+(``sea_model.model_scenario``), publishes a hcs_msgs/TuningReport on
+/hcs/tuner/report after every generation (a heartbeat report with the reason while
+it waits), and pushes kp, ki, kd to the `controller` node through
+/controller/set_parameters_atomically when the push rule allows. A rejected or
+unanswered update, or gains the controller status does not confirm, is reported
+and retried with exponential back-off; the node keeps running.
+
+All parameter values come from config/tuner.yaml (types and ranges here).
+"""
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
+
+from hcs_common.ros_helpers import (OK, WARN, ERROR, DiagnosticsPublisher, ParamSpec,
+                                    declare_parameters, diag_status, finite_guard, now_msg, run_nodes)
+from hcs_msgs.msg import ControllerStatus, MruMotion, TuningReport, WinchState
+
+from .backoff import Backoff
+from .objective import AcceptanceLimits, ObjectiveWeights
+from .online import OnlineTuner, TunerConfig
+from .sea_state import SeaStateEstimator
+
+NODE_NAME = 'tuner'
+
+SPECS = [
+    ParamSpec('scenario', 'string', 'base scenario of the model (vessel, payload, rope, setpoint); '
+              'its sea is replaced by the estimated one'),
+    ParamSpec('controller_node', 'string', 'node whose kp, ki, kd are tuned'),
+    ParamSpec('controller_params_file', 'string', "law settings of the model; '' = config/controller.yaml"),
+    ParamSpec('algorithm', 'string', "'improved' (section 4.2.2) or 'traditional'"),
+    ParamSpec('population_size', 'int', 'GA population size n', 2, 1000),
+    ParamSpec('generations_per_run', 'int', 'generations per GA run (a new run starts on a sea change)', 1, 10000),
+    ParamSpec('seed', 'int', 'GA seed (numpy Generator)', 0, 2 ** 31 - 1),
+    ParamSpec('kp_min', 'double', 'lower bound of kp', 0.0, 50.0),
+    ParamSpec('kp_max', 'double', 'upper bound of kp', 0.0, 50.0),
+    ParamSpec('ki_min', 'double', 'lower bound of ki', 0.0, 500.0),
+    ParamSpec('ki_max', 'double', 'upper bound of ki', 0.0, 500.0),
+    ParamSpec('kd_min', 'double', 'lower bound of kd', 0.0, 5.0),
+    ParamSpec('kd_max', 'double', 'upper bound of kd', 0.0, 5.0),
+    ParamSpec('mutation_max', 'double', 'A of eq. (18)', 0.0, 1.0),
+    ParamSpec('mutation_control', 'double', 'delta of eq. (18), < 1 and <= A', 0.0, 1.0),
+    ParamSpec('mutation_scale', 'double', 'Gaussian mutation step, fraction of the gene range', 0.0, 1.0),
+    ParamSpec('selection_quantile', 'double', 'fitness transform quantile q (selection pressure)', 0.0, 1.0),
+    ParamSpec('crossover_rate', 'double', 'traditional GA crossover probability', 0.0, 1.0),
+    ParamSpec('mutation_rate', 'double', 'traditional GA per-gene uniform mutation probability', 0.0, 1.0),
+    ParamSpec('weight_abs_error', 'double', 'objective weight of mean |e| [per m/s]', 0.0, 1e6),
+    ParamSpec('weight_abs_error_rate', 'double', 'objective weight of mean |de/dt| [per m/s^2]', 0.0, 1e6),
+    ParamSpec('weight_iae', 'double', 'objective weight of IAE [per m]', 0.0, 1e6),
+    ParamSpec('weight_overshoot', 'double', 'objective weight of the overshoot IAE penalty [per m]', 0.0, 1e6),
+    ParamSpec('horizon_s', 'double', 'simulated horizon of one evaluation [s]', 1.0, 600.0),
+    ParamSpec('model_control_dt_s', 'double', 'control period of the model [s]', 0.0005, 0.1),
+    ParamSpec('model_seed', 'int', 'seed of the model (sensor noise, random sea part)', 0, 2 ** 31 - 1),
+    ParamSpec('infeasible_penalty', 'double', 'objective x (1 + this) for candidates failing acceptance', 0.0, 1e6),
+    ParamSpec('improvement_margin', 'double', 'relative improvement over the active gains needed to push',
+              0.0, 0.99),
+    ParamSpec('max_overshoot', 'double', 'acceptance: overshoot fraction on the model (paper: < 2 %)', 0.0, 1.0),
+    ParamSpec('max_saturation_fraction', 'double', 'acceptance: share of the window with |u| >= 0.999',
+              0.0, 1.0),
+    ParamSpec('growth_limit', 'double', 'acceptance: RMS error last/second quarter (stability)', 1.0, 100.0),
+    ParamSpec('sea_window_s', 'double', 'sliding window of the sea-state estimate [s]', 1.0, 3600.0),
+    ParamSpec('sea_min_window_s', 'double', 'data needed before the first estimate [s]', 1.0, 3600.0),
+    ParamSpec('sea_min_freq_radps', 'double', 'lowest wave frequency considered [rad/s]', 0.01, 10.0),
+    ParamSpec('sea_max_freq_radps', 'double', 'highest wave frequency considered [rad/s]', 0.02, 30.0),
+    ParamSpec('sea_change_freq_fraction', 'double', 'relative frequency change that rebuilds the model',
+              0.001, 10.0),
+    ParamSpec('sea_change_amplitude_fraction', 'double', 'relative amplitude change that rebuilds the model',
+              0.001, 10.0),
+    ParamSpec('rerun_period_s', 'double', 'start a new GA run this long after one ended; 0 = never', 0.0, 1e6),
+    ParamSpec('push_only_when_compensating', 'bool', 'push gains only while the controller is COMPENSATING'),
+    ParamSpec('service_timeout_s', 'double', 'wait for the parameter service answer [s]', 0.01, 60.0),
+    ParamSpec('confirm_timeout_s', 'double', 'wait for the controller status to show the new gains [s]',
+              0.01, 60.0),
+    ParamSpec('retry_backoff_initial_s', 'double', 'first retry delay after a failed push [s]', 0.01, 600.0),
+    ParamSpec('retry_backoff_max_s', 'double', 'retry delay cap (doubling) [s]', 0.01, 3600.0),
+    ParamSpec('report_idle_period_s', 'double', 'heartbeat report period while no GA runs [s]', 0.05, 60.0),
+    ParamSpec('generation_pause_s', 'double', 'sleep between generations (CPU share) [s]', 0.0, 60.0),
+    ParamSpec('worker_nice', 'int', 'nice increment of the GA worker thread', 0, 19),
+    ParamSpec('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0),
+]
+
+
+def _stamp_s(msg) -> float:
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+class TunerNode(Node):
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        p = self.p = declare_parameters(self, SPECS)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        ga_params = {'selection_quantile': p['selection_quantile']}
+        if p['algorithm'] == 'improved':
+            ga_params.update(mutation_max=p['mutation_max'], mutation_control=p['mutation_control'],
+                             mutation_scale=p['mutation_scale'])
+        else:
+            ga_params.update(crossover_rate=p['crossover_rate'], mutation_rate=p['mutation_rate'])
+        cfg = TunerConfig(
+            bounds={'kp': (p['kp_min'], p['kp_max']), 'ki': (p['ki_min'], p['ki_max']),
+                    'kd': (p['kd_min'], p['kd_max'])},
+            algorithm=p['algorithm'], population_size=p['population_size'],
+            generations_per_run=p['generations_per_run'], seed=p['seed'], ga_params=ga_params,
+            improvement_margin=p['improvement_margin'], infeasible_penalty=p['infeasible_penalty'],
+            push_only_when_compensating=p['push_only_when_compensating'],
+            sea_change_freq_fraction=p['sea_change_freq_fraction'],
+            sea_change_amplitude_fraction=p['sea_change_amplitude_fraction'],
+            rerun_period_s=p['rerun_period_s'])
+        self.weights = ObjectiveWeights(p['weight_abs_error'], p['weight_abs_error_rate'], p['weight_iae'],
+                                        p['weight_overshoot'])
+        self.limits = AcceptanceLimits(p['max_overshoot'], p['max_saturation_fraction'], p['growth_limit'])
+        self.estimator = SeaStateEstimator(p['sea_window_s'], p['sea_min_window_s'], p['sea_min_freq_radps'],
+                                           p['sea_max_freq_radps'])
+        from . import sea_model  # plant + controller cores (heavy); config errors surface here
+        self.model = sea_model.ModelBuilder(p['scenario'], p['controller_params_file'] or None,
+                                            self.weights, self.limits, p['horizon_s'],
+                                            p['model_control_dt_s'], p['model_seed'])
+        self.tuner = OnlineTuner(cfg, self.model.evaluator)
+        self.backoff = Backoff(p['retry_backoff_initial_s'], p['retry_backoff_max_s'])
+
+        self._lock = threading.Lock()
+        self._active: tuple | None = None
+        self._mode: str | None = None
+        self._gains_revision = 0
+        self._rel_vel = math.nan
+        self._status_seen = threading.Condition(self._lock)
+        self.pushes_ok = 0
+        self.pushes_failed = 0
+        self.last_reason = 'collecting sea-state window'
+        self.last_push_reason = ''
+        self.last_report: TuningReport | None = None
+        self.generations = 0
+
+        qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST)
+        self.create_subscription(MruMotion, '/hcs/mru/motion', self._on_mru, qos)
+        self.create_subscription(WinchState, '/hcs/winch/state', self._on_winch, qos)
+        self.create_subscription(ControllerStatus, '/hcs/controller/status', self._on_status, 10)
+        self.report_pub = self.create_publisher(TuningReport, '/hcs/tuner/report', 10)
+        self.client = AsyncParameterClient(self, p['controller_node'])
+        self.diagnostics = DiagnosticsPublisher(self, self._diagnostics, p['diagnostics_period_s'])
+        self._last_report_wall = 0.0
+        self.create_timer(p['report_idle_period_s'], self._idle_report)
+
+        self._stop = threading.Event()
+        self._worker = threading.Thread(target=self._run_worker, name='ga_worker', daemon=True)
+        self._worker.start()
+        self.get_logger().info(
+            f"tuner: {p['algorithm']} GA, n={p['population_size']}, {p['generations_per_run']} generations per run, "
+            f"model '{p['scenario']}' horizon {p['horizon_s']} s; pushes to '{p['controller_node']}'"
+            f"{' while COMPENSATING' if p['push_only_when_compensating'] else ''}")
+
+    # ------------------------------------------------------------------ callbacks (executor)
+    def _on_set_parameters(self, params):
+        from rcl_interfaces.msg import SetParametersResult
+        for prm in params:
+            if prm.name in {s.name for s in SPECS}:
+                return SetParametersResult(successful=False, reason='tuner parameters are read at start only')
+        return finite_guard(SPECS)(params)
+
+    def _on_mru(self, msg: MruMotion):
+        if not msg.valid:
+            return
+        t = _stamp_s(msg)
+        with self._lock:
+            self.estimator.add(t, msg.heave_m)
+
+    def _on_winch(self, msg: WinchState):
+        if msg.valid:
+            self._rel_vel = msg.relative_velocity_mps
+
+    def _on_status(self, msg: ControllerStatus):
+        with self._lock:
+            self._active = (msg.kp, msg.ki, msg.kd)
+            self._mode = msg.mode
+            self._gains_revision = msg.gains_revision
+            self._status_seen.notify_all()
+
+    def _idle_report(self):
+        if time.monotonic() - self._last_report_wall < self.p['report_idle_period_s']:
+            return
+        msg = self._report_msg(None, False, self.last_reason)
+        self._publish(msg)
+
+    # ------------------------------------------------------------------ worker thread
+    def _run_worker(self):
+        try:
+            if self.p['worker_nice']:
+                os.nice(self.p['worker_nice'])   # Linux: this thread only
+        except OSError:
+            pass
+        while not self._stop.is_set():
+            try:
+                self._worker_step()
+            except Exception as exc:  # noqa: BLE001 - the tuner must keep running
+                self.last_reason = f'worker error: {type(exc).__name__}: {exc}'
+                try:
+                    self.get_logger().error(self.last_reason)
+                except Exception:  # noqa: BLE001 - shutting down
+                    pass
+                self._stop.wait(1.0)
+
+    def _worker_step(self):
+        with self._lock:
+            sea = self.estimator.estimate()
+            active, mode = self._active, self._mode
+        if active is not None:
+            self.tuner.set_active(active)
+        if sea is None:
+            self.last_reason = (f'collecting sea-state window ({self.estimator.span_s:.0f} of '
+                                f"{self.p['sea_min_window_s']:.0f} s)")
+            self._stop.wait(0.2)
+            return
+        if self.tuner.update_sea(sea):
+            self.get_logger().info(
+                f'model {self.tuner.model_revision}: sea {sea.dominant_freq_radps:.3f} rad/s, '
+                f'heave amplitude {sea.amplitude:.3f} m -> new GA run')
+        if not self.tuner.running:
+            self.last_reason = 'idle: GA run finished, waiting for a sea change or the rerun period'
+            self._stop.wait(0.2)
+            return
+        rep = self.tuner.generation()
+        self.generations += 1
+        applied, reason = self._maybe_push()
+        msg = self._report_msg(rep, applied, reason)
+        self._publish(msg)
+        self.get_logger().info(
+            f'gen {rep.generation} (model {rep.model_revision}): best J={rep.best_objective:.4g} '
+            f'kp={rep.best_gains[0]:.3g} ki={rep.best_gains[1]:.3g} kd={rep.best_gains[2]:.3g}; '
+            f'active J={rep.active_objective:.4g}; {rep.wall_s:.2f} s; '
+            f"{'APPLIED ' if applied else ''}{reason}")
+        if self.p['generation_pause_s'] > 0:
+            self._stop.wait(self.p['generation_pause_s'])
+
+    def _maybe_push(self):
+        with self._lock:
+            mode = self._mode
+        gains, why = self.tuner.proposal(mode)
+        if gains is None:
+            self.last_reason = why
+            return False, why
+        now = time.monotonic()
+        if not self.backoff.ready(now):
+            why = f'retry in {self.backoff.wait_s(now):.1f} s after: {self.last_push_reason}'
+            self.last_reason = why
+            return False, why
+        ok, why = self._push(gains)
+        self.last_push_reason = why
+        if ok:
+            self.backoff.success()
+            self.pushes_ok += 1
+            self.tuner.set_active(gains)
+        else:
+            delay = self.backoff.failure(time.monotonic())
+            self.pushes_failed += 1
+            why = f'{why}; retry in {delay:.1f} s'
+            self.get_logger().warning(f'gain update failed: {why}')
+        self.last_reason = why
+        return ok, why
+
+    def _push(self, gains):
+        kp, ki, kd = (float(g) for g in gains)
+        if not self.client.services_are_ready():
+            return False, f"controller '{self.p['controller_node']}' parameter service unavailable"
+        done = threading.Event()
+        future = self.client.set_parameters_atomically(
+            [Parameter('kp', Parameter.Type.DOUBLE, kp), Parameter('ki', Parameter.Type.DOUBLE, ki),
+             Parameter('kd', Parameter.Type.DOUBLE, kd)])
+        future.add_done_callback(lambda _f: done.set())
+        if not done.wait(self.p['service_timeout_s']):
+            future.cancel()
+            return False, f"no answer from '{self.p['controller_node']}' within {self.p['service_timeout_s']} s"
+        try:
+            result = future.result().result
+        except Exception as exc:  # noqa: BLE001
+            return False, f'parameter service error: {exc}'
+        if not result.successful:
+            return False, f'controller rejected the gains: {result.reason or "no reason given"}'
+        # the parameter callback may report success while the law keeps other gains:
+        # trust the controller status only
+        deadline = time.monotonic() + self.p['confirm_timeout_s']
+        with self._lock:
+            while True:
+                a = self._active
+                if a is not None and all(math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-9)
+                                         for x, y in zip(a, (kp, ki, kd))):
+                    return True, f'pushed kp={kp:.4g} ki={ki:.4g} kd={kd:.4g}'
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False, ('controller accepted the parameters but its status still shows '
+                                   f'kp={a[0] if a else math.nan:.4g} ki={a[1] if a else math.nan:.4g} '
+                                   f'kd={a[2] if a else math.nan:.4g}')
+                self._status_seen.wait(left)
+
+    # ------------------------------------------------------------------ output
+    def _report_msg(self, rep, applied: bool, reason: str) -> TuningReport:
+        m = TuningReport()
+        m.header.stamp = now_msg(self)
+        m.header.frame_id = ''
+        nan = math.nan
+        with self._lock:
+            sea = self.estimator.estimate() if rep is None else rep.sea
+            active = self._active
+        if rep is not None:
+            m.generation = int(rep.generation)
+            m.evaluations = int(rep.evaluations)
+            m.best_fitness = float(rep.best_objective)
+            m.best_kp, m.best_ki, m.best_kd = (float(v) for v in rep.best_gains)
+            m.mean_fitness, m.std_fitness = float(rep.mean_objective), float(rep.std_objective)
+            m.worst_fitness = float(rep.worst_objective)
+            m.population_size = int(rep.population_size)
+            m.active_fitness = float(rep.active_objective)
+        else:
+            last = self.last_report
+            m.generation = last.generation if last else 0
+            m.evaluations = int(self.tuner.total_evaluations)
+            for f in ('best_fitness', 'best_kp', 'best_ki', 'best_kd', 'mean_fitness', 'std_fitness',
+                      'worst_fitness', 'active_fitness'):
+                setattr(m, f, getattr(last, f) if last else nan)
+            m.population_size = int(self.p['population_size'])
+        m.sea_dominant_freq_radps = float(sea.dominant_freq_radps) if sea else nan
+        m.sea_amplitude_m = float(sea.amplitude) if sea else nan
+        m.applied = bool(applied)
+        m.reason = str(reason)
+        m.active_kp, m.active_ki, m.active_kd = (float(v) for v in (active or (nan, nan, nan)))
+        if rep is not None:
+            self.last_report = m
+        return m
+
+    def _publish(self, msg):
+        if self._stop.is_set() or not rclpy.ok():
+            return
+        try:
+            self.report_pub.publish(msg)
+            self._last_report_wall = time.monotonic()
+        except Exception:  # noqa: BLE001 - context shut down under us
+            pass
+
+    def _diagnostics(self):
+        level = OK
+        if self.pushes_failed and self.backoff.failures:
+            level = WARN
+        if self.last_reason.startswith('worker error'):
+            level = ERROR
+        sea = self.tuner.sea
+        return [diag_status(f'{self.get_name()}: GA tuner', level, self.last_reason, {
+            'generations': self.generations,
+            'evaluations': self.tuner.total_evaluations,
+            'model_revision': self.tuner.model_revision,
+            'sea_freq_radps': sea.dominant_freq_radps if sea else math.nan,
+            'sea_amplitude_m': sea.amplitude if sea else math.nan,
+            'champion_objective': self.tuner.champion_objective,
+            'active_objective': self.tuner.active_objective,
+            'pushes_ok': self.pushes_ok,
+            'pushes_failed': self.pushes_failed,
+            'retry_delay_s': self.backoff.delay_s,
+            'sea_samples_rejected': self.estimator.rejected,
+        })]
+
+    def close(self):
+        self._stop.set()
+        with self._lock:
+            self._status_seen.notify_all()
+        self._worker.join(timeout=15.0)
+
+
+def main(args=None):
+    return run_nodes([TunerNode], args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
