@@ -3,7 +3,7 @@ winch_sensor_driver:
   ros__parameters:
     # socketcan + can0 on a vessel; remote (python-can-remote on 127.0.0.1) in simulation
     can_interface: remote
-    can_channel: ws://127.0.0.1:54701/
+    can_channel: ws://127.0.0.1:54001/
     can_bitrate: 0            # bit/s; 0 = leave the bus its own (500000 on a vessel)
     dbc_file: ''              # '' = config/hcs.dbc
     recv_timeout_s: 0.1       # receive thread wake-up on a silent bus (shutdown checks only)

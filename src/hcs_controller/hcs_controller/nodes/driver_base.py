@@ -12,6 +12,7 @@ construction: run_nodes prints one line and exits 2.
 """
 from __future__ import annotations
 
+import signal
 import threading
 import time
 
@@ -154,6 +155,10 @@ class CanDriverNode(Node):
                             hardware_id=f"{self.params['can_interface']}:{self.params['can_channel']}")]
 
     def close(self):
+        # Shutting down already: a repeated SIGINT (Graph.stop_all sends two) must not
+        # turn the clean exit into a KeyboardInterrupt traceback half-way.
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         self._stop.set()
         if self._rx_thread.is_alive():
             self._rx_thread.join(2.0)

@@ -114,10 +114,9 @@ class ServoDriver(CanDriverNode):
         return OK, '', st
 
     def close(self):
-        self._stop.set()
+        super().close()
         if self._wd_thread.is_alive():
             self._wd_thread.join(2.0)
-        super().close()
 
 
 def main(args=None):

@@ -1,0 +1,120 @@
+"""A test/benchmark probe into a running hcs graph (imports rclpy; not a node of
+the system): its own rclpy context on the graph's domain, a spinning thread,
+subscriptions to the hcs topics and /diagnostics, the servo command publisher
+(to stand in for the controller) and the set_mode client."""
+from __future__ import annotations
+
+import os
+import threading
+import time
+from collections import deque
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from hcs_msgs.msg import ControllerStatus, EStop, MruMotion, ServoCommand, WinchState
+from hcs_msgs.srv import SetMode
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+
+class Probe:
+    def __init__(self, domain_id: int, name: str = 'hcs_probe', keep: int = 20000):
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(name, context=self.context)
+        self._lock = threading.Lock()
+        self.status: deque = deque(maxlen=keep)       # (t_monotonic, ControllerStatus)
+        self.winch: deque = deque(maxlen=keep)
+        self.mru: deque = deque(maxlen=keep)
+        self.estop: deque = deque(maxlen=keep)
+        self.commands: deque = deque(maxlen=keep)
+        self.diagnostics: dict = {}                   # status name -> (level, message, {k: v})
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        be = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+        n = self.node
+        n.create_subscription(ControllerStatus, '/hcs/controller/status', self._keep(self.status), be)
+        n.create_subscription(WinchState, '/hcs/winch/state', self._keep(self.winch), be)
+        n.create_subscription(MruMotion, '/hcs/mru/motion', self._keep(self.mru), be)
+        n.create_subscription(EStop, '/hcs/safety/estop', self._keep(self.estop), be)
+        n.create_subscription(ServoCommand, '/hcs/servo/command', self._keep(self.commands), be)
+        n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, qos)
+        self.cmd_pub = n.create_publisher(ServoCommand, '/hcs/servo/command', qos)
+        self.set_mode_client = n.create_client(SetMode, '/hcs/controller/set_mode')
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(n)
+        self._thread = threading.Thread(target=self._spin, daemon=True, name='probe-spin')
+        self._thread.start()
+
+    def _spin(self):
+        try:
+            self.executor.spin()
+        except Exception:  # noqa: BLE001 - shutdown races end the spin
+            pass
+
+    def _keep(self, store):
+        def cb(msg):
+            store.append((time.monotonic(), msg))
+        return cb
+
+    def _on_diag(self, arr):
+        with self._lock:
+            for st in arr.status:
+                self.diagnostics[st.name] = (st.level[0] if isinstance(st.level, bytes) else st.level,
+                                             st.message, {kv.key: kv.value for kv in st.values})
+
+    # -- helpers ----------------------------------------------------------
+    def diag(self, name_part: str) -> dict:
+        with self._lock:
+            for name, (_lvl, _msg, values) in self.diagnostics.items():
+                if name_part in name:
+                    return dict(values)
+        return {}
+
+    def diag_int(self, name_part: str, key: str, default: int = -1) -> int:
+        v = self.diag(name_part).get(key)
+        try:
+            return int(float(v))
+        except (TypeError, ValueError):
+            return default
+
+    def last(self, store):
+        return store[-1][1] if store else None
+
+    def publish_command(self, spool: float, mode: str):
+        m = ServoCommand()
+        m.header.stamp = self.node.get_clock().now().to_msg()
+        m.spool_command = float(spool)
+        m.mode = mode
+        self.cmd_pub.publish(m)
+
+    def set_mode(self, mode: str, timeout_s: float = 10.0):
+        if not self.set_mode_client.wait_for_service(timeout_sec=timeout_s):
+            raise TimeoutError('/hcs/controller/set_mode not available')
+        fut = self.set_mode_client.call_async(SetMode.Request(mode=mode))
+        deadline = time.monotonic() + timeout_s
+        while not fut.done():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'set_mode {mode} timed out')
+            time.sleep(0.01)
+        return fut.result()
+
+    @staticmethod
+    def wait(predicate, timeout_s: float, what: str = 'condition', interval_s: float = 0.02):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            v = predicate()
+            if v:
+                return v
+            time.sleep(interval_s)
+        raise TimeoutError(f'timed out after {timeout_s:.1f} s waiting for {what}')
+
+    def close(self):
+        try:
+            self.executor.shutdown(timeout_sec=1.0)
+        except Exception:  # noqa: BLE001
+            pass
+        self.node.destroy_node()
+        if self.context.ok():
+            rclpy.shutdown(context=self.context)
+        self._thread.join(2.0)
