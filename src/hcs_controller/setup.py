@@ -20,5 +20,6 @@ setup(
         'winch_sensor_driver=hcs_controller.nodes.winch_sensor_driver:main',
         'servo_driver=hcs_controller.nodes.servo_driver:main',
         'single_process=hcs_controller.nodes.single_process:main',
+        'mode_client=hcs_controller.nodes.mode_client:main',
     ]},
 )

@@ -1,0 +1,379 @@
+"""controller: the heave-compensation loop as a thin rclpy shell around the ROS-free core.
+
+Inputs  /hcs/mru/motion (MruMotion), /hcs/winch/state (WinchState), /hcs/safety/estop (EStop)
+Outputs /hcs/servo/command (ServoCommand), /hcs/controller/status (ControllerStatus, one per
+        step), /diagnostics; service /hcs/controller/set_mode (SetMode).
+Core    law.HeaveControlLaw (setpoint ramp + feedforward + PID of eq. 15), modes.ModeMachine,
+        watchdog.SafetyMonitor. Parameters: config/controller.yaml, table in settings.py.
+
+Loop timing (parameter `trigger`):
+  'measurement' (default): the step runs in the WinchState callback, right when a fresh
+      relative-velocity measurement arrives, so frame-in to frame-out latency is one
+      callback, not up to a whole period of a free-running timer. A steady-clock timer at
+      loop_rate_hz still ticks: it evaluates the watchdogs every period (HOLD within one
+      period of a timeout) and, when no measurement-triggered step happened for 1.5
+      periods while ARMED or COMPENSATING, runs the step itself (on the last data) and
+      counts the period as missed.
+  'timer': the step runs on the steady timer only; a tick later than 1.5 periods counts
+      the periods it skipped as missed.
+  dt of the PID is the steady-clock time since the previous step (bounded to 4 periods).
+
+Gains kp, ki, kd: ROS parameters with FloatingPointRange descriptors. An update is
+validated (finite, in range, a usable PID) by the on-set callback and applied together
+by the post-set callback; a rejected update returns successful=False with the reason
+and the active gains stay. Every applied change increments gains_revision (status) and
+is published on /diagnostics at once.
+
+Safety: the output is 0 in HOLD/FAULT/STOP and never NaN; every float published is
+finite (a non-finite value is replaced by 0 and counted in /diagnostics); the law keeps
+the output and rate limits. The node runs on any executor: `ControllerNode(**kw)` takes
+rclpy Node keyword arguments (context, parameter_overrides, ...) so single_process can
+compose it with the drivers; all its callbacks share one mutually exclusive group.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: F401 (type of /diagnostics)
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, ParamSpec,
+                                    declare_parameters, diag_status, run_nodes)
+from hcs_msgs.msg import ControllerStatus, EStop, MruMotion, ServoCommand, WinchState
+from hcs_msgs.srv import SetMode
+
+from .. import settings as S
+from ..law import HeaveControlLaw
+from ..modes import Mode, ModeMachine, flag_names
+from ..pid import Pid
+from ..watchdog import Limits, SafetyMonitor
+
+SENSOR_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                        history=HistoryPolicy.KEEP_LAST)
+RELIABLE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                          history=HistoryPolicy.KEEP_LAST)
+
+_WINCH_FIELDS = ('drum_speed_radps', 'rope_length_m', 'rope_speed_mps', 'relative_velocity_mps',
+                 'load_pressure_pa', 'supply_pressure_pa', 'valid', 'status')
+_MRU_FIELDS = ('heave_m', 'heave_rate_mps', 'heave_accel_mps2', 'roll_rad', 'pitch_rad',
+               'roll_rate_radps', 'pitch_rate_radps', 'valid', 'status')
+
+
+def param_specs() -> list[ParamSpec]:
+    return [ParamSpec(s.name, s.kind, s.doc, min=s.min, max=s.max, read_only=not s.dynamic)
+            for s in S.SETTINGS]
+
+
+def _finite(x: float) -> float:
+    return x if math.isfinite(x) else 0.0
+
+
+class ControllerNode(Node):
+    def __init__(self, node_name: str = S.NODE_NAME, *, params_file=None, **node_kwargs):
+        if params_file is not None:
+            loaded = S.load_parameters(params_file)
+            given = {p.name for p in node_kwargs.get('parameter_overrides') or []}
+            node_kwargs['parameter_overrides'] = list(node_kwargs.get('parameter_overrides') or []) + [
+                Parameter(k, value=v) for k, v in loaded.items() if k not in given]
+        super().__init__(node_name, **node_kwargs)
+        specs = param_specs()
+        self.p = declare_parameters(self, specs)
+        for s in S.SETTINGS:  # string choices and cross-checks ros_helpers does not know
+            problem = S.check(s.name, self.p[s.name])
+            if problem:
+                raise ValueError(f'{node_name}: {s.name}: {problem}')
+        p = self.p
+        self.period_s = 1.0 / p['loop_rate_hz']
+        law_settings = {k: p[k] for k in S.LAW_KEYS}
+        self.law = HeaveControlLaw(law_settings, n=1, base=law_settings)
+        mru_to = p['mru_timeout_s'] or p['watchdog_periods'] * self.period_s
+        sensor_to = p['sensor_timeout_s'] or p['watchdog_periods'] * self.period_s
+        self.monitor = SafetyMonitor(Limits.from_settings(p), mru_to, sensor_to)
+        self.machine = ModeMachine()
+        self.trigger = p['trigger']
+
+        self.gains_revision = 0
+        self.gain_updates_rejected = 0
+        self.last_gain_change = 'configured'
+        self.missed_periods = 0
+        self.steps = 0
+        self.timer_steps = 0
+        self.sanitised = 0
+        self.last_step_s: float | None = None
+        self.last_tick_s: float | None = None
+        self.loop_period_s = 0.0
+        self.max_loop_period_s = 0.0
+        self.last_output = 0.0
+        self.last_transition = 'start'
+
+        group = MutuallyExclusiveCallbackGroup()
+        self.cmd_pub = self.create_publisher(ServoCommand, '/hcs/servo/command', RELIABLE_QOS)
+        self.status_pub = self.create_publisher(ControllerStatus, '/hcs/controller/status', RELIABLE_QOS)
+        self.create_subscription(MruMotion, '/hcs/mru/motion', self._on_mru, SENSOR_QOS,
+                                 callback_group=group)
+        self.create_subscription(WinchState, '/hcs/winch/state', self._on_winch, SENSOR_QOS,
+                                 callback_group=group)
+        self.create_subscription(EStop, '/hcs/safety/estop', self._on_estop, RELIABLE_QOS,
+                                 callback_group=group)
+        self.create_service(SetMode, '/hcs/controller/set_mode', self._on_set_mode,
+                            callback_group=group)
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.timer = self.create_timer(self.period_s, self._on_timer, callback_group=group,
+                                       clock=self.steady)
+        self.diag = DiagnosticsPublisher(self, self._diagnostics, p['diagnostics_period_s'])
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.get_logger().info(
+            f'controller ready: {p["loop_rate_hz"]:g} Hz ({self.trigger}-triggered), gains kp={p["kp"]:g} '
+            f'ki={p["ki"]:g} kd={p["kd"]:g}, feedforward {"on" if p["feedforward_enabled"] else "off"}'
+            f'{", OPEN LOOP" if p["open_loop"] else ""}; watchdogs MRU {mru_to * 1e3:.1f} ms, '
+            f'sensor {sensor_to * 1e3:.1f} ms')
+
+    # ------------------------------------------------------------------ time
+    @staticmethod
+    def now_s() -> float:
+        return time.monotonic()
+
+    # ------------------------------------------------------------------ inputs
+    def _on_mru(self, msg: MruMotion) -> None:
+        sample = {f: getattr(msg, f) for f in _MRU_FIELDS}
+        self.monitor.on_mru(sample, self.now_s())
+
+    def _on_winch(self, msg: WinchState) -> None:
+        sample = {f: getattr(msg, f) for f in _WINCH_FIELDS}
+        now = self.now_s()
+        self.monitor.on_winch(sample, now)
+        if self.trigger == 'measurement':
+            self._step(now)
+
+    def _on_estop(self, msg: EStop) -> None:
+        self.monitor.on_estop(msg.active)
+        if msg.active:
+            self._step(self.now_s())  # cut the output now, not at the next tick
+
+    def _on_timer(self) -> None:
+        now = self.now_s()
+        last_tick, self.last_tick_s = self.last_tick_s, now
+        if self.trigger == 'timer':
+            if last_tick is not None and now - last_tick > 1.5 * self.period_s:
+                self.missed_periods += int(round((now - last_tick) / self.period_s)) - 1
+            self._step(now)
+            return
+        active_loop = self.machine.mode in (Mode.ARMED, Mode.COMPENSATING)
+        stale = self.last_step_s is None or now - self.last_step_s > 1.5 * self.period_s
+        if stale:
+            if active_loop:
+                self.missed_periods += 1
+            self.timer_steps += 1
+            self._step(now)
+        elif self._evaluate(now):
+            # watchdogs are evaluated every period even when the steps come from data;
+            # a transition (e.g. to HOLD) is acted on in this very period
+            self._step(now)
+
+    # ------------------------------------------------------------------ the step
+    def _sensors(self) -> dict:
+        s = {}
+        w = self.monitor.winch or {}
+        m = self.monitor.mru or {}
+        s['relative_velocity_mps'] = w.get('relative_velocity_mps', math.nan)
+        for k in ('heave_rate_mps', 'roll_rate_radps', 'pitch_rate_radps'):
+            s[k] = m.get(k, math.nan)
+        return s
+
+    def _evaluate(self, now: float) -> bool:
+        """Update the state machine from the active conditions; True on a transition."""
+        old = self.machine.mode
+        self.machine.update(self.monitor.active(now))
+        if self.machine.mode != old:
+            self._log_transition(old, self.machine.mode, self.machine.reason)
+            return True
+        return False
+
+    def _step(self, now: float) -> None:
+        self._evaluate(now)
+        if self.last_step_s is None:
+            dt = self.period_s
+        else:
+            dt = min(max(now - self.last_step_s, 0.0), 4.0 * self.period_s)
+        self.last_step_s = now
+        self.loop_period_s = dt
+        self.max_loop_period_s = max(self.max_loop_period_s, dt)
+        mode = self.machine.mode.name
+        try:
+            u = float(self.law.step(self._sensors(), dt, mode)[0])
+        except Exception as exc:  # noqa: BLE001 - the loop must never die
+            self.get_logger().error(f'control law raised {exc!r}: output 0, HOLD')
+            old = self.machine.mode
+            self.machine.request('HOLD')
+            if self.machine.mode != old:
+                self._log_transition(old, self.machine.mode, 'control law error')
+            u = 0.0
+        limit = self.law.output_limit
+        if not math.isfinite(u) or abs(u) > limit:
+            self.sanitised += 1
+            u = 0.0 if not math.isfinite(u) else max(-limit, min(limit, u))
+        self.last_output = u
+        self.steps += 1
+        stamp = self.get_clock().now().to_msg()
+        cmd = ServoCommand()
+        cmd.header.stamp = stamp
+        cmd.spool_command = u
+        cmd.mode = mode
+        self.cmd_pub.publish(cmd)
+        self.status_pub.publish(self._status(stamp))
+
+    def _status(self, stamp) -> ControllerStatus:
+        law = self.law
+        st = ControllerStatus()
+        st.header.stamp = stamp
+        vals = {
+            'setpoint_mps': float(law.setpoint[0]),
+            'measurement_mps': float(law.measurement[0]),
+            'error_mps': float(law.error[0]),
+            'output': self.last_output,
+            'p_term': float(law.terms['p'][0]),
+            'i_term': float(law.terms['i'][0]),
+            'd_term': float(law.terms['d'][0]),
+            'ff_term': float(law.terms['ff'][0]),
+            'kp': float(law.pid.kp),
+            'ki': float(law.pid.ki),
+            'kd': float(law.pid.kd),
+            'loop_period_s': self.loop_period_s,
+        }
+        for k, v in vals.items():
+            # measurement/error are NaN before the first sample: published as 0 (the
+            # faults list says the input timed out); anything else would be a bug
+            if not math.isfinite(v) and k not in ('measurement_mps', 'error_mps'):
+                self.sanitised += 1
+            setattr(st, k, _finite(v))
+        st.compensating = bool(law.compensating and self.machine.mode == Mode.COMPENSATING)
+        st.mode = self.machine.mode.name
+        st.fault_flags = int(self.machine.flags)
+        st.faults = flag_names(self.machine.flags)
+        st.gains_revision = self.gains_revision
+        st.missed_periods = self.missed_periods
+        return st
+
+    def _log_transition(self, old: Mode, new: Mode, reason: str) -> None:
+        self.last_transition = f'{old.name} -> {new.name} ({reason})'
+        # (rclpy: one call site may not log at two severities)
+        if new in (Mode.HOLD, Mode.FAULT, Mode.STOP):
+            self.get_logger().warning(f'mode {self.last_transition}')
+        else:
+            self.get_logger().info(f'mode {self.last_transition}')
+        self.diag.publish_now()
+
+    # ------------------------------------------------------------------ service
+    def _on_set_mode(self, request, response):
+        now = self.now_s()
+        self._evaluate(now)
+        old = self.machine.mode
+        ok, message = self.machine.request(request.mode)
+        response.success = bool(ok)
+        response.message = message
+        response.mode = self.machine.mode.name
+        if self.machine.mode != old:
+            self._log_transition(old, self.machine.mode, self.machine.reason)
+            self._step(now)
+        elif not ok:
+            self.get_logger().warn(f'set_mode {request.mode!r} refused: {message}')
+        return response
+
+    # ------------------------------------------------------------------ parameters
+    def _validate_parameters(self, params) -> SetParametersResult:
+        gains = {k: float(v) for k, v in zip(S.GAIN_KEYS, self.law.gains)}
+        for prm in params:
+            if prm.name not in S.BY_NAME:
+                continue  # e.g. use_sim_time: not ours to judge
+            value = prm.value
+            if S.BY_NAME[prm.name].kind == 'double' and isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+            problem = S.check(prm.name, value)
+            if problem:
+                if prm.name in S.GAIN_KEYS:
+                    self.gain_updates_rejected += 1
+                return SetParametersResult(successful=False, reason=f'{prm.name}: {problem}')
+            if prm.name in S.GAIN_KEYS:
+                gains[prm.name] = value
+        try:  # the whole set must make a usable PID (e.g. back calculation needs t_t > 0)
+            Pid(gains['kp'], gains['ki'], gains['kd'], antiwindup=self.p['antiwindup'],
+                tracking_time_constant_s=self.p['tracking_time_constant_s'])
+        except ValueError as exc:
+            self.gain_updates_rejected += 1
+            return SetParametersResult(successful=False, reason=f'gains rejected: {exc}')
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params) -> None:
+        names = {prm.name: prm.value for prm in params if prm.name in S.BY_NAME}
+        for k, v in names.items():
+            self.p[k] = v
+        if any(k in names for k in S.GAIN_KEYS):
+            kp, ki, kd = (float(self.p[k]) for k in S.GAIN_KEYS)
+            self.law.set_gains(kp, ki, kd)
+            self.gains_revision += 1
+            self.last_gain_change = f'kp={kp:g} ki={ki:g} kd={kd:g}'
+            self.get_logger().info(f'gains applied (revision {self.gains_revision}): {self.last_gain_change}')
+        if 'setpoint_mps' in names:
+            self.law.set_setpoint(float(names['setpoint_mps']))
+        if 'setpoint_ramp_mps2' in names:
+            self.law.set_setpoint_ramp(float(names['setpoint_ramp_mps2']))
+        if 'feedforward_enabled' in names or 'feedforward_gain' in names:
+            self.law.set_feedforward(bool(self.p['feedforward_enabled']), float(self.p['feedforward_gain']))
+        if 'max_output_step' in names:
+            self.law.set_max_output_step(float(names['max_output_step']))
+        if names:
+            self.diag.publish_now()
+
+    # ------------------------------------------------------------------ diagnostics
+    def _diagnostics(self):
+        mode = self.machine.mode
+        flags = self.machine.flags
+        if mode in (Mode.FAULT, Mode.STOP):
+            level = ERROR
+        elif mode == Mode.HOLD or flags:
+            level = WARN
+        else:
+            level = OK
+        now = self.now_s()
+        values = {
+            'mode': mode.name,
+            'fault_flags': flags,
+            'faults': ','.join(flag_names(flags)) or 'none',
+            'last_transition': self.last_transition,
+            'kp': float(self.law.pid.kp), 'ki': float(self.law.pid.ki), 'kd': float(self.law.pid.kd),
+            'gains_revision': self.gains_revision,
+            'last_gain_change': self.last_gain_change,
+            'gain_updates_rejected': self.gain_updates_rejected,
+            'setpoint_target_mps': self.law.ramp.target_mps,
+            'feedforward_enabled': self.law.feedforward_enabled,
+            'open_loop': self.law.open_loop,
+            'output': self.last_output,
+            'steps': self.steps,
+            'timer_steps': self.timer_steps,
+            'missed_periods': self.missed_periods,
+            'loop_period_s': self.loop_period_s,
+            'max_loop_period_s': self.max_loop_period_s,
+            'mru_age_s': self.monitor.mru_watchdog.age(now),
+            'sensor_age_s': self.monitor.sensor_watchdog.age(now),
+            'mru_samples_rejected': self.monitor.rejected['mru'],
+            'winch_samples_rejected': self.monitor.rejected['winch'],
+            'non_finite_outputs_replaced': self.sanitised,
+        }
+        msg = f'{mode.name}' + (f': {values["faults"]}' if flags else '')
+        return [diag_status('controller', level, msg, values, hardware_id='hcs_controller')]
+
+
+def main(args=None):
+    return run_nodes([ControllerNode], args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,150 @@
+"""The controller node in-process on a real rclpy context (own DDS domain, LOCALHOST):
+gain updates through the real parameter service (set_parameters_atomically), the mode
+service, watchdog -> HOLD, E-stop -> STOP, never NaN on the command topic."""
+import math
+import threading
+import time
+
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+
+from rcl_interfaces.srv import SetParametersAtomically  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from hcs_common.graph import allocate_domain_id, wait_for  # noqa: E402
+from hcs_controller.nodes.controller_node import ControllerNode  # noqa: E402
+from hcs_controller.settings import default_yaml_path  # noqa: E402
+from hcs_msgs.msg import ControllerStatus, EStop, MruMotion, ServoCommand, WinchState  # noqa: E402
+from hcs_msgs.srv import SetMode  # noqa: E402
+
+TIMEOUT = 20.0
+
+
+@pytest.fixture(scope='module')
+def ros():
+    import os
+    assert os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE') == 'LOCALHOST', 'source scripts/env.sh'
+    lease = allocate_domain_id()
+    ctx = rclpy.context.Context()
+    rclpy.init(context=ctx, domain_id=lease.domain_id)
+    ex = SingleThreadedExecutor(context=ctx)
+    node = ControllerNode(params_file=default_yaml_path(), context=ctx)
+    peer = rclpy.create_node('controller_test_peer', context=ctx)
+    ex.add_node(node)
+    ex.add_node(peer)
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            ex.spin_once(timeout_sec=0.01)
+    th = threading.Thread(target=spin, daemon=True)
+    th.start()
+    yield ctx, node, peer
+    stop.set()
+    th.join(5)
+    ex.shutdown()
+    node.destroy_node()
+    peer.destroy_node()
+    rclpy.shutdown(context=ctx)
+    lease.release()
+
+
+def call(peer, client, request):
+    assert client.wait_for_service(timeout_sec=TIMEOUT)
+    fut = client.call_async(request)
+    wait_for(fut.done, TIMEOUT, what='service response')
+    return fut.result()
+
+
+def set_gains(peer, client, **gains):
+    req = SetParametersAtomically.Request()
+    req.parameters = [Parameter(k, value=float(v)).to_parameter_msg() for k, v in gains.items()]
+    return call(peer, client, req).result
+
+
+def test_gain_updates_validated_and_applied_together(ros):
+    _, node, peer = ros
+    client = peer.create_client(SetParametersAtomically, '/controller/set_parameters_atomically')
+    statuses = []
+    peer.create_subscription(ControllerStatus, '/hcs/controller/status', statuses.append, 10)
+    kp0, ki0, kd0 = (float(g) for g in node.law.gains)
+    rev0 = node.gains_revision
+
+    res = set_gains(peer, client, kp=kp0 + 0.5, ki=ki0 + 1.0, kd=0.01)
+    assert res.successful, res.reason
+    assert [float(g) for g in node.law.gains] == [kp0 + 0.5, ki0 + 1.0, 0.01]
+    assert node.gains_revision == rev0 + 1
+    assert node.get_parameter('kp').value == kp0 + 0.5
+
+    # out of range (descriptor), NaN (our callback: rclpy's range check lets NaN through),
+    # one bad gain in an atomic set: all rejected, nothing changes
+    for bad in ({'kp': 1e6}, {'ki': math.nan}, {'kd': math.inf},
+                {'kp': 2.0, 'ki': 3.0, 'kd': -1.0}):
+        res = set_gains(peer, client, **bad)
+        assert not res.successful, bad
+        assert res.reason
+        assert [float(g) for g in node.law.gains] == [kp0 + 0.5, ki0 + 1.0, 0.01]
+        assert node.get_parameter('kp').value == kp0 + 0.5
+    assert node.gains_revision == rev0 + 1
+
+    # the applied revision shows on the status topic
+    wait_for(lambda: any(s.gains_revision == rev0 + 1 and s.kd == 0.01 for s in statuses), TIMEOUT,
+             what='status with the new gains')
+    # put the configured gains back
+    assert set_gains(peer, client, kp=kp0, ki=ki0, kd=kd0).successful
+
+
+def test_modes_watchdog_and_estop(ros):
+    _, node, peer = ros
+    mode_client = peer.create_client(SetMode, '/hcs/controller/set_mode')
+    commands = []
+    peer.create_subscription(ServoCommand, '/hcs/servo/command', commands.append, 100)
+    mru_pub = peer.create_publisher(MruMotion, '/hcs/mru/motion', 10)
+    winch_pub = peer.create_publisher(WinchState, '/hcs/winch/state', 10)
+    estop_pub = peer.create_publisher(EStop, '/hcs/safety/estop', 10)
+    feeding = {'mru': True, 'winch': True}
+    stop = threading.Event()
+
+    def feed():
+        while not stop.is_set():
+            if feeding['mru']:
+                mru_pub.publish(MruMotion(heave_rate_mps=0.1, valid=True))
+            if feeding['winch']:
+                winch_pub.publish(WinchState(rope_length_m=20.0, relative_velocity_mps=0.05,
+                                             load_pressure_pa=1.0e7, supply_pressure_pa=2.5e7,
+                                             valid=True))
+            time.sleep(0.004)
+    th = threading.Thread(target=feed, daemon=True)
+    th.start()
+    try:
+        def request(mode):
+            return call(peer, mode_client, SetMode.Request(mode=mode))
+
+        res = request('COMPENSATING')
+        assert not res.success and res.mode == 'IDLE'
+        wait_for(lambda: request('ARMED').success, TIMEOUT, what='arming once inputs are fresh')
+        res = request('COMPENSATING')
+        assert res.success and res.mode == 'COMPENSATING', res.message
+        wait_for(lambda: any(c.mode == 'COMPENSATING' and c.spool_command != 0 for c in commands),
+                 TIMEOUT, what='compensating commands')
+
+        feeding['mru'] = False  # MRU goes silent -> HOLD, output 0
+        wait_for(lambda: node.machine.mode.name == 'HOLD', TIMEOUT, what='HOLD on MRU timeout')
+        wait_for(lambda: commands and commands[-1].mode == 'HOLD' and commands[-1].spool_command == 0.0,
+                 TIMEOUT, what='HOLD command')
+        assert 'MRU_TIMEOUT' in node._status(node.get_clock().now().to_msg()).faults
+        feeding['mru'] = True
+        wait_for(lambda: request('ARMED').success, TIMEOUT, what='re-arm after the MRU is back')
+
+        estop_pub.publish(EStop(active=True, source='test'))
+        wait_for(lambda: node.machine.mode.name == 'STOP', TIMEOUT, what='STOP on E-stop')
+        assert not request('RESET').success  # E-stop still active
+        estop_pub.publish(EStop(active=False, source='test'))
+        wait_for(lambda: request('RESET').success, TIMEOUT, what='RESET after E-stop release')
+        assert node.machine.mode.name == 'IDLE'
+        assert all(math.isfinite(c.spool_command) and abs(c.spool_command) <= 1.0 for c in commands)
+    finally:
+        stop.set()
+        th.join(5)
