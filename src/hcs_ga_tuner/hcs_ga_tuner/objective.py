@@ -24,13 +24,17 @@ By default the error is scored on the model's true relative velocity
 (``truth`` signal), not on the noisy emulated sensor reading (``measurement``).
 A candidate whose simulation goes non-finite scores +inf.
 
-Acceptance (``acceptance``) is what the tuner checks before it pushes gains:
-stable on the model (finite, and the RMS error of the last quarter of the window is
-no more than ``growth_limit`` times that of the second quarter), overshoot
-(``hcs_common.metrics.overshoot_fraction`` of the true relative velocity against
-the step, over the window) <= ``max_overshoot`` (paper: < 2 %), and output within
-limits: |output| in [-1, 1] and saturated (|u| >= 0.999) for at most
-``max_saturation_fraction`` of the window.
+Acceptance is what the tuner checks before it pushes gains: stable on the model
+(finite, and the RMS error of the last quarter of the window is no more than
+``growth_limit`` times that of the second quarter), output within limits (|output|
+in [-1, 1], saturated |u| >= 0.999 for at most ``max_saturation_fraction`` of the
+window), and overshoot <= ``max_overshoot`` (paper: < 2 %), where overshoot is
+``hcs_common.metrics.overshoot_fraction`` of the true relative velocity against the
+setpoint step. With ``overshoot_test='calm_step'`` (default) the overshoot is that of
+the step response on the same model with the sea switched off (``confirm()``): with
+waves the relative velocity crosses the setpoint by the compensation residual every
+wave period, which is not an overshoot of the step; ``'sea'`` checks it on the
+sea-state run itself.
 """
 from __future__ import annotations
 
@@ -101,11 +105,12 @@ class Scores:
 
 def score_arrays(t_s, setpoint, response, compensating, output, weights: ObjectiveWeights,
                  limits: AcceptanceLimits | None = None, step_initial: float = 0.0,
-                 step_final: float | None = None) -> Scores:
+                 step_final: float | None = None, check_overshoot: bool = True) -> Scores:
     """Score a batch of closed-loop runs given as arrays (N, T) (t_s: (T,)).
 
     ``step_final`` defaults to the setpoint at the end of the window; the step's
-    sign defines the overshoot direction.
+    sign defines the overshoot direction. ``check_overshoot=False`` leaves the
+    overshoot out of ``accepted`` (it is still reported).
     """
     limits = limits or AcceptanceLimits()
     t = np.asarray(t_s, float)
@@ -156,13 +161,14 @@ def score_arrays(t_s, setpoint, response, compensating, output, weights: Objecti
     settle = metrics.settling_time_s(tw, yw, np.full(n, final), t_step_s=tw[0]) if step != 0 \
         else np.zeros(n)
     within = finite & (np.abs(uw) <= 1.0 + 1e-9).all(axis=1) & (sat <= limits.max_saturation_fraction)
-    accepted = stable & (os_frac <= limits.max_overshoot) & within
+    os_ok = (os_frac <= limits.max_overshoot) if check_overshoot else np.ones(n, bool)
+    accepted = stable & os_ok & within
     reasons = []
     for k in range(n):
         r = []
         if not stable[k]:
             r.append('unstable on the model' if finite[k] else 'non-finite simulation')
-        if os_frac[k] > limits.max_overshoot:
+        if not os_ok[k]:
             r.append(f'overshoot {100 * os_frac[k]:.1f} % > {100 * limits.max_overshoot:.1f} %')
         if not within[k]:
             r.append(f'output saturated {100 * sat[k]:.0f} % of the window')
@@ -181,7 +187,8 @@ class PopulationEvaluator:
 
     def __init__(self, scenario, law_settings=None, weights: ObjectiveWeights | None = None,
                  limits: AcceptanceLimits | None = None, duration_s: float | None = None,
-                 control_dt_s: float = 0.005, seed: int = 0, params=None, signal: str = 'truth'):
+                 control_dt_s: float = 0.005, seed: int = 0, params=None, signal: str = 'truth',
+                 overshoot_test: str = 'calm_step', step_test_horizon_s: float = 15.0):
         from hcs_plant_sim.scenario import load_scenario  # noqa: deferred (heavy, optional)
         from hcs_controller import law as law_mod
         self._law_mod = law_mod
@@ -203,32 +210,63 @@ class PopulationEvaluator:
         if signal not in ('truth', 'measurement'):
             raise ConfigError(SOURCE, 'signal', f"must be 'truth' or 'measurement', got {signal!r}")
         self.signal = signal
+        if overshoot_test not in ('calm_step', 'sea'):
+            raise ConfigError(SOURCE, 'overshoot_test', f"must be 'calm_step' or 'sea', got {overshoot_test!r}")
+        self.overshoot_test = overshoot_test
+        self.step_test_horizon_s = check_float(step_test_horizon_s, 'step_test_horizon_s', SOURCE, 0.0,
+                                               lo_exclusive=True)
+        self.calm_scenario = calm_copy(self.scenario)
         self.evaluations = 0
         self.last_scores: Scores | None = None
         self.last_result = None
 
-    def simulate(self, gains: np.ndarray):
+    def simulate(self, gains: np.ndarray, scenario=None, duration_s=None):
         g = np.atleast_2d(np.asarray(gains, float))
         if g.ndim != 2 or g.shape[1] != 3 or g.shape[0] == 0:
             raise ValueError(f'gains: expected (P, 3) kp, ki, kd rows, got shape {g.shape}')
         n = g.shape[0]
         law = self._law_mod.HeaveControlLaw(self.settings, n=n)
         law.set_gains(g[:, 0].copy(), g[:, 1].copy(), g[:, 2].copy())
-        kw = dict(n=n, duration_s=self.duration_s, control_dt_s=self.control_dt_s, seed=self.seed)
+        kw = dict(n=n, duration_s=self.duration_s if duration_s is None else duration_s,
+                  control_dt_s=self.control_dt_s, seed=self.seed)
         if self.params is not None:
             kw['params'] = self.params
         with np.errstate(all='ignore'):
-            return self._run(self.scenario, law, **kw)
+            return self._run(self.scenario if scenario is None else scenario, law, **kw)
+
+    def _score(self, res, check_overshoot: bool) -> Scores:
+        response = res.relative_velocity_mps if self.signal == 'truth' else res.measurement_mps
+        return score_arrays(res.t_s, res.setpoint_mps, response, res.compensating, res.output,
+                            self.weights, self.limits, step_initial=0.0, step_final=None,
+                            check_overshoot=check_overshoot)
 
     def score(self, gains: np.ndarray) -> Scores:
+        """The objective of each row on the scenario (sea-state run)."""
         res = self.simulate(gains)
         self.evaluations += np.atleast_2d(gains).shape[0]
-        response = res.relative_velocity_mps if self.signal == 'truth' else res.measurement_mps
-        s = score_arrays(res.t_s, res.setpoint_mps, response, res.compensating, res.output,
-                         self.weights, self.limits, step_initial=0.0,
-                         step_final=float(getattr(self.scenario, 'setpoint_mps', np.asarray(res.setpoint_mps)[0, -1])))
+        s = self._score(res, check_overshoot=self.overshoot_test == 'sea')
         self.last_scores, self.last_result = s, res
         return s
+
+    def confirm(self, gains: np.ndarray) -> Scores:
+        """Full acceptance incl. overshoot; with 'calm_step', on the calm-sea step response."""
+        if self.overshoot_test == 'sea':
+            res = self.simulate(gains)
+        else:
+            res = self.simulate(gains, self.calm_scenario, min(self.step_test_horizon_s,
+                                                               self.duration_s or self.step_test_horizon_s))
+        self.evaluations += np.atleast_2d(gains).shape[0]
+        return self._score(res, check_overshoot=True)
+
+
+def calm_copy(scenario):
+    """The same scenario with the sea switched off (for the step-response test)."""
+    import dataclasses
+    if not dataclasses.is_dataclass(scenario):
+        return scenario
+    calm = {'type': 'harmonic', 'height_m': 0.0, 'omega_radps': 1.0, 'phase_rad': 0.0, 'random_B_m': 0.0,
+            'random_band_radps': 0.3, 'random_components': 16}
+    return dataclasses.replace(scenario, sea=calm)
 
     def __call__(self, gains: np.ndarray) -> np.ndarray:
         return self.score(gains).objective

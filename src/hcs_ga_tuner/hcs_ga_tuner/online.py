@@ -10,6 +10,11 @@ the active gains scored on the same model, and the push decision.
                                             # active gains, one batch simulation)
     gains, why = tuner.proposal(mode)       # what to push now, or None and why not
 
+Acceptance: ``evaluator.score`` marks the candidates that pass the checks of the
+sea-state run (stable, output within limits); when the evaluator has ``confirm``
+(the plant model does: the calm-sea step response, for the overshoot), every row
+must pass it too. Both are batch simulations of the whole population.
+
 Push rule: the best *accepted* candidate of the current model (the champion) is
 proposed when its objective is below the active gains' objective on the same model
 by at least ``improvement_margin`` (relative), and (by default) only while the
@@ -120,6 +125,7 @@ class OnlineTuner:
         self._run_done_at: float | None = None
         self.total_evaluations = 0
         self.runs = 0
+        self.active_accepted = False
 
     # ---------------------------------------------------------------- inputs
     def set_active(self, gains) -> None:
@@ -194,21 +200,28 @@ class OnlineTuner:
         scores: Scores = self.evaluator.score(rows)
         j = np.asarray(scores.objective, float)
         acc = np.asarray(scores.accepted, bool)
+        self.total_evaluations += rows.shape[0]
+        step = None
+        confirm = getattr(self.evaluator, 'confirm', None)
+        if confirm is not None:             # full acceptance: the calm-sea step response
+            step = confirm(rows)
+            self.total_evaluations += rows.shape[0]
+            acc = acc & np.asarray(step.accepted, bool)
         p = x.shape[0]
         j_ga = np.where(acc[:p], j[:p], j[:p] * (1.0 + self.cfg.infeasible_penalty))
         stats = self.ga.tell(j_ga)
-        self.total_evaluations += rows.shape[0]
         ok = acc[:p] & np.isfinite(j[:p])
         if ok.any():
             k = int(np.argmin(np.where(ok, j[:p], np.inf)))
             if j[k] < self.champion_objective:
                 self.champion = tuple(float(v) for v in x[k])
                 self.champion_objective = float(j[k])
-                self.champion_scores = _row(scores, k)
+                self.champion_scores = _row(scores, k, step)
         if active is not None:
             self.active_objective = float(j[-1])
-            self.active_scores = _row(scores, rows.shape[0] - 1)
+            self.active_scores = _row(scores, rows.shape[0] - 1, step)
             self._active_scored_for = active
+            self.active_accepted = bool(acc[-1])
             if acc[-1] and j[-1] < self.champion_objective:
                 # the active gains are the best accepted gains known on this model
                 self.champion, self.champion_objective = active, float(j[-1])
@@ -246,8 +259,12 @@ class OnlineTuner:
         return self.champion, (f'J {self.champion_objective:.4g} < active {self.active_objective:.4g}')
 
 
-def _row(scores: Scores, k: int) -> dict:
+def _row(scores: Scores, k: int, step: Scores | None = None) -> dict:
     out = {}
+    if step is not None:
+        out['step_overshoot_fraction'] = float(np.asarray(step.overshoot_fraction)[k])
+        out['step_settling_time_s'] = float(np.asarray(step.settling_time_s)[k])
+        out['step_reason'] = step.reasons[k] if step.reasons else ''
     for name in ('objective', 'overshoot_fraction', 'rms_error', 'saturation_fraction', 'settling_time_s'):
         v = getattr(scores, name, None)
         if v is not None:

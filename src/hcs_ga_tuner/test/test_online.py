@@ -126,3 +126,31 @@ def test_bad_configuration_fails_at_start(kw, key):
     with pytest.raises(ConfigError) as err:
         TunerConfig(**kw)
     assert err.value.key == key
+
+
+class ConfirmingModel(QuadraticModel):
+    """Sea run accepts everything; the step test rejects kd < 0.2 (the optimum kd=0.1 is rejected)."""
+
+    def score(self, g):
+        s = super().score(g)
+        s.accepted = np.ones(len(s.objective), bool)
+        return s
+
+    def confirm(self, g):
+        g = np.atleast_2d(g)
+        s = super().score(g)
+        s.accepted = g[:, 2] >= 0.2
+        s.reasons = ['' if a else 'overshoot 5.0 % > 2.0 %' for a in s.accepted]
+        return s
+
+
+def test_champion_must_pass_the_confirming_step_test():
+    cfg = TunerConfig(population_size=20, generations_per_run=8)
+    t = OnlineTuner(cfg, ConfirmingModel)
+    t.set_active((9.0, 90.0, 0.4))
+    t.update_sea(sea())
+    for _ in range(8):
+        t.generation()
+    assert t.champion is not None and t.champion[2] >= 0.2
+    assert 'step_overshoot_fraction' in t.champion_scores
+    assert t.champion_objective < 0.5
