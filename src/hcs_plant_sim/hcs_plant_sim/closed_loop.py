@@ -1,0 +1,103 @@
+"""Offline closed loop: a control law (dependency-injected) on a BatchPlant.
+
+`law` is any object with `reset()` and `step(sensors, dt_s, mode) -> (N,) spool command`
+(hcs_controller.law.HeaveControlLaw provides one; this module never imports it). The
+runner follows the scenario's `controller_timeline`: at every control period it asks the
+law for a command with the current mode, whatever the mode (the law decides what to
+output outside COMPENSATING). The drum brake is engaged in every mode but COMPENSATING
+(HOLD / FAULT / STOP => spool 0 and brake engaged, CONTRACTS.md; IDLE and ARMED hold the
+load on the brake too), released while COMPENSATING.
+
+Samples are taken after each control step: arrays (N, T) of the truth fields, plus
+`setpoint_mps` (the scenario set point while COMPENSATING, else 0), `measurement_mps`
+(the sensor's relative velocity the law saw), `output` (the command sent) and
+`compensating`; `t_s` (T,) are the sample times.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .plant import TRUTH_KEYS, BatchPlant
+
+_BRAKE_RELEASED = ('COMPENSATING',)
+
+
+@dataclass
+class ClosedLoopResult:
+    t_s: np.ndarray
+    truth: dict
+    setpoint_mps: np.ndarray
+    measurement_mps: np.ndarray
+    output: np.ndarray
+    compensating: np.ndarray
+    modes: list = field(default_factory=list)
+
+    def __getattr__(self, name):
+        # truth fields as attributes: result.relative_velocity_mps etc.
+        truth = self.__dict__.get('truth')
+        if truth is not None and name in truth:
+            return truth[name]
+        raise AttributeError(name)
+
+    def __getitem__(self, name):
+        if name in self.truth:
+            return self.truth[name]
+        return getattr(self, name)
+
+
+def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
+                    control_dt_s: float = 0.005, seed=0, params=None,
+                    max_step_s: float | None = None, plant: BatchPlant | None = None,
+                    record=TRUTH_KEYS) -> ClosedLoopResult:
+    """Run `law` on N plants of `scenario` for duration_s (default scenario.duration_s).
+
+    max_step_s: physics step (default = control_dt_s, i.e. one implicit step per control
+    period). `plant`: an already built BatchPlant to reuse (it is reset)."""
+    dur = float(scenario.duration_s if duration_s is None else duration_s)
+    steps = int(round(dur / control_dt_s))
+    if plant is None:
+        plant = BatchPlant(params, scenario, n=n, seed=seed,
+                           max_step_s=control_dt_s if max_step_s is None else max_step_s)
+    else:
+        plant.reset()
+    law.reset()
+    keys = tuple(record)
+    buf = {k: np.empty((steps, n), dtype=bool if k == 'rope_slack' else float) for k in keys}
+    sp_buf = np.empty((steps, n))
+    meas_buf = np.empty((steps, n))
+    out_buf = np.empty((steps, n))
+    comp_buf = np.empty((steps, n), dtype=bool)
+    t = np.empty(steps)
+    modes = []
+    timeline = scenario.controller_timeline
+    ti = 0
+    mode = timeline[0]['mode']
+    brake_mode = None
+    sp_value = float(scenario.setpoint_mps)
+    for i in range(steps):
+        t_now = i * control_dt_s
+        while ti < len(timeline) and timeline[ti]['t_s'] <= t_now + 1e-9:
+            mode = timeline[ti]['mode']
+            ti += 1
+            modes.append((timeline[ti - 1]['t_s'], mode))
+        if mode != brake_mode:
+            plant.set_brake(mode not in _BRAKE_RELEASED)
+            brake_mode = mode
+        sens = plant.sensors()
+        cmd = np.asarray(law.step(sens, control_dt_s, mode), dtype=float)
+        plant.step(cmd, control_dt_s)
+        tr = plant.truth()
+        for k in keys:
+            buf[k][i] = tr[k]
+        comp = mode == 'COMPENSATING'
+        sp_buf[i] = sp_value if comp else 0.0
+        meas_buf[i] = sens['relative_velocity_mps']
+        out_buf[i] = cmd
+        comp_buf[i] = comp
+        t[i] = plant.t_s
+    truth = {k: v.T.copy() for k, v in buf.items()}
+    return ClosedLoopResult(t_s=t, truth=truth, setpoint_mps=sp_buf.T.copy(),
+                            measurement_mps=meas_buf.T.copy(), output=out_buf.T.copy(),
+                            compensating=comp_buf.T.copy(), modes=modes)

@@ -1,0 +1,444 @@
+"""BatchPlant: N independent floating-crane plants stepped at once (arrays of shape (N,)).
+
+Model: waves (`waves.py`) -> crane and target vessel motion (`vessel.py`, eq. 4-5) ->
+crane tip A(t), deck point D(t) (exact, analytic) -> payload on an elastic rope
+(`payload.py`, eq. 2, 7-9) <- winch drum <- hydraulic motor and servo valve
+(`hydraulics.py`, eq. 11-14). State per plant:
+
+    P (3), V (3)     payload position / velocity, world frame, z up
+    L_u              unstretched rope paid out [m]
+    u                rope speed at the drum, > 0 paying out [m/s]
+    p_f              load pressure [Pa]
+    x_s, v_s         servo-valve spool position [-1, 1] and its rate
+    V_g              accumulator gas volume [m^3] (supply pressure p_s by the gas law)
+
+Integrator (fixed step h, `max_step_s`; default 5 ms offline, 1 ms in the node):
+  1. spool: exact zero-order-hold solution of the 80 Hz valve over h (`ValveZoh`),
+     then the end stops; the flow uses the mean spool position over the step;
+  2. payload + rope + drum + pressure: one linearly implicit midpoint step
+     (Rosenbrock-Euler with gamma = 1/2):
+         y+ = y + (I - h/2 J)^-1 h f(t + h/2, y)
+     with the exact Jacobian J of the stiff couplings (rope axial stiffness and damping
+     along e, rope geometric stiffness T/d across e, drum inertia, hydraulic
+     compliance V_t/(4 beta_e), orifice flow-pressure coefficient K_c, leakage,
+     friction slope). The linear system is solved in closed form per plant (no
+     matrix solve): A-stable, 2nd order, exact for the quadratic energy of the linear
+     parts (so the 22 Hz hydraulic mode, the rope mode and the valve are stable at
+     h = 5 ms, and the midpoint rule conserves energy without losses);
+  3. accumulator: explicit Euler (time constant of minutes).
+Tip motion is evaluated analytically at t + h/2, so the forcing is 2nd-order too.
+
+Simplifications (all documented in the module that models them): linear RAO vessel
+motion (no reaction of the load on the vessel), long-crested sea, rope as one
+Kelvin-Voigt element (no rope mass, no transverse rope vibration), ideal brake lock up
+to its capacity, accumulator never emptied (supply pressure floored at the precharge).
+"""
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+
+from . import hydraulics as hyd
+from . import vessel as ves
+from . import waves
+from .params import load_plant_params, merge_overrides
+
+TRUTH_KEYS = ('wave_elevation_m', 'crane_tip_z_m', 'crane_tip_vz_mps', 'target_deck_z_m',
+              'target_deck_vz_mps', 'payload_z_m', 'payload_vz_mps', 'relative_velocity_mps',
+              'rope_length_m', 'rope_speed_mps', 'swing_alpha_rad', 'swing_beta_rad',
+              'load_pressure_pa', 'rope_tension_n', 'spool_position', 'rope_slack', 'sim_time_s')
+
+SENSOR_KEYS = ('heave_m', 'heave_rate_mps', 'heave_accel_mps2', 'roll_rad', 'pitch_rad',
+               'yaw_rad', 'roll_rate_radps', 'pitch_rate_radps', 'yaw_rate_radps',
+               'relative_velocity_mps', 'relative_distance_m', 'rope_length_m', 'rope_speed_mps',
+               'drum_speed_radps', 'load_pressure_pa', 'supply_pressure_pa',
+               'accumulator_pressure_pa', 'spool_position', 'brake_engaged')
+
+
+def derived(params: dict) -> dict:
+    """Rope-side drive constants and sizing figures (see hydraulics.py, config/plant.yaml)."""
+    w, hy, va, rp = params['winch'], params['hydraulics'], params['valve'], params['rope']
+    m = params['payload']['mass_kg']
+    g = params['gravity_mps2']
+    r, i = w['drum_radius_m'], w['gear_ratio']
+    c_r = i * w['motor_displacement_m3prad'] / r
+    m_w = (w['drum_inertia_kgm2'] + i * i * w['motor_inertia_kgm2']) / r ** 2
+    b_r = i * i * w['viscous_damping_nms_per_rad'] / r ** 2
+    c_h = hy['trapped_volume_m3'] / (4.0 * hy['bulk_modulus_pa'])
+    k_v = va['rated_flow_m3ps'] / math.sqrt(va['rated_pressure_drop_pa'])
+    p_static = m * g / c_r
+    ps0 = hy['accumulator_initial_pa']
+    q_hoist = k_v * math.sqrt(max(ps0 - p_static, 0.0))
+    q_payout = k_v * math.sqrt(max(ps0 + p_static - hy['balance_valve_pressure_pa'], 0.0))
+    k_hyd = c_r ** 2 / c_h
+    return {
+        'c_r_m3pm': c_r, 'winch_mass_kg': m_w, 'damping_nspm': b_r, 'capacitance_m3ppa': c_h,
+        'valve_coeff': k_v, 'static_load_pressure_pa': p_static,
+        'max_hoist_speed_mps': q_hoist / c_r, 'max_payout_speed_mps': q_payout / c_r,
+        'pump_mean_speed_mps': hy['pump_flow_m3ps'] / c_r,
+        'hydraulic_stiffness_npm': k_hyd,
+        # drum-local hydraulic mode (rope much softer): sqrt(k_h / M_w)
+        'hydraulic_natural_frequency_hz': math.sqrt(k_hyd / m_w) / (2 * math.pi),
+        # eq. (13)-(14) classic omega_h with the payload rigidly attached (rope infinitely stiff)
+        'hydraulic_natural_frequency_rigid_hz': math.sqrt(k_hyd / (m_w + m)) / (2 * math.pi),
+        'motor_speed_at_2mps_rpm': 2.0 / r * i * 60.0 / (2 * math.pi),
+        'rope_stiffness_at_20m_npm': rp['axial_stiffness_n'] / 20.0,
+    }
+
+
+def _apply_vessel_overrides(params, scenario):
+    p = copy.deepcopy(params)
+    vmap = {'crane': 'crane_vessel', 'target': 'target_vessel'}
+    for v, dofs in (getattr(scenario, 'vessels', None) or {}).items():
+        for dof, vals in dofs.items():
+            p[vmap[v]][dof].update(vals)
+    return p
+
+
+def _build_sea(scenario, seeds):
+    s = scenario.sea
+    if s['type'] == 'harmonic':
+        return waves.harmonic_sea(s['height_m'], s['omega_radps'], s['phase_rad'], s['random_B_m'],
+                                  s['random_band_radps'], s['random_components'], seeds)
+    return waves.spectrum_sea(s['hs_m'], s['tp_s'], s['gamma'], s['n_components'],
+                              s['omega_min_radps'], s['omega_max_radps'], seeds)
+
+
+class BatchPlant:
+    """N independent plants; see the module docstring for model and integrator.
+
+    params: plant parameter dict (`params.load_plant_params()`; None = config/plant.yaml);
+        the scenario's `plant_overrides`, `payload_mass_kg` and `vessels` are applied on top.
+    seed: int (every plant sees the same sea, realisation scenario.seed + seed) or a
+        sequence of N ints (one realisation per plant).
+    max_step_s: internal fixed step (step() divides each call into equal sub-steps <= it).
+    """
+
+    def __init__(self, params, scenario, n: int = 1, seed=0, max_step_s: float = 0.005):
+        base = params if params is not None else load_plant_params()
+        if getattr(scenario, 'plant_overrides', None):
+            base = merge_overrides(base, scenario.plant_overrides, scenario.source)
+        base = copy.deepcopy(base)
+        base['payload']['mass_kg'] = float(scenario.payload_mass_kg)
+        self.params = _apply_vessel_overrides(base, scenario)
+        self.scenario = scenario
+        self.n = int(n)
+        if np.ndim(seed) == 0:
+            self.seeds = [int(scenario.seed) + int(seed)] * self.n
+        else:
+            self.seeds = [int(scenario.seed) + int(s) for s in seed]
+            if len(self.seeds) != self.n:
+                raise ValueError(f'seed: expected {self.n} seeds, got {len(self.seeds)}')
+        self.max_step_s = float(max_step_s)
+        self.losses = True
+        self._zoh = {}
+        self._setup()
+        self.reset()
+
+    # ------------------------------------------------------------------ setup
+    def _setup(self):
+        P = self.params
+        d = derived(P)
+        self.derived = d
+        self.g = P['gravity_mps2']
+        self.m = P['payload']['mass_kg']
+        self.ea = P['rope']['axial_stiffness_n']
+        self.eta = P['rope']['damping_time_s']
+        self.c_r = d['c_r_m3pm']
+        self.m_w = d['winch_mass_kg']
+        self.b_r = d['damping_nspm']
+        self.c_h = d['capacitance_m3ppa']
+        self.k_v = d['valve_coeff']
+        w, hy, va = P['winch'], P['hydraulics'], P['valve']
+        self.f_s, self.f_d = w['friction_static_n'], w['friction_dynamic_n']
+        self.v_s, self.v_d = w['stribeck_static_velocity_mps'], w['stribeck_dynamic_velocity_mps']
+        self.brake_cap = w['brake_holding_force_n']
+        self.r_d = w['drum_radius_m']
+        self.c_s = hy['leakage_m3ps_per_pa']
+        self.p_bv = hy['balance_valve_pressure_pa']
+        self.p_lam = va['laminar_pressure_pa']
+        self.q_pump, self.p_cut, self.p_band = hy['pump_flow_m3ps'], hy['pump_cutoff_pressure_pa'], hy['pump_cutoff_band_pa']
+        self.v0, self.p0, self.n_poly = hy['accumulator_volume_m3'], hy['accumulator_precharge_pa'], hy['polytropic_index']
+        self.valve_fn, self.valve_zeta = va['natural_frequency_hz'], va['damping_ratio']
+        self.slack_n = P['rope']['slack_threshold_n']
+        # kinematics of the vessels' points
+        sea = _build_sea(self.scenario, self.seeds)
+        self.sea = sea
+        cv, tv = P['crane_vessel'], P['target_vessel']
+        rc = ves.dof_response(sea, cv)
+        rt = ves.dof_response(sea, tv, tv['wave_phase_lag_rad'])
+        tip = cv['crane_tip_m']
+        L0 = float(self.scenario.initial_rope_length_m)
+        clear = self.scenario.deck_clearance_m
+        clear = tv['deck_clearance_m'] if clear is None else float(clear)
+        deck = tv['deck_point_m']
+        origin_t = (tip[0] - deck[0], tip[1] - deck[1], tip[2] - L0 - clear - deck[2])
+        ps = ves.PointSet(sea)
+        ps.add_point('tip_', rc, tip)
+        ps.add_point('deck_', rt, deck, origin_t)
+        ps.add_point('mru_', rc, cv['mru_m'])
+        ps.add('roll', rc[3])
+        ps.add('pitch', rc[4])
+        ps.add('yaw', rc[5])
+        ps.add('wave', sea.amplitude_m.astype(complex))
+        self.points = ps.finalize()
+        self._mru_z0 = cv['mru_m'][2]
+        ix = ps.index
+        self._i_tip = (ix['tip_x'], ix['tip_y'], ix['tip_z'])
+        self._tip_rows = list(self._i_tip)
+
+    def _valve(self, h):
+        z = self._zoh.get(h)
+        if z is None:
+            z = self._zoh[h] = hyd.ValveZoh(self.valve_fn, self.valve_zeta, h)
+        return z
+
+    def set_losses(self, enabled: bool):
+        """Switch rope damping, viscous damping, friction and leakage on/off (tests)."""
+        self.losses = bool(enabled)
+        if not enabled:
+            self.eta = 0.0
+            self.b_r = 0.0
+            self.f_s = self.f_d = 0.0
+            self.c_s = 0.0
+        else:
+            self._setup()
+
+    # ------------------------------------------------------------------ state
+    def reset(self):
+        n = self.n
+        self.t_s = 0.0
+        pos, vel = self.points.evaluate(0.0, (0, 1))
+        it = self._i_tip
+        ax, ay, az = (np.broadcast_to(pos[:, i], (n,)).copy() for i in it)
+        vax, vay, vaz = (np.broadcast_to(vel[:, i], (n,)).copy() for i in it)
+        L0 = float(self.scenario.initial_rope_length_m)
+        s0 = self.m * self.g * L0 / self.ea
+        self.P = np.stack([ax, ay, az - (L0 + s0)])
+        self.V = np.stack([vax, vay, vaz])
+        self.L = np.full(n, L0)
+        self.u = np.zeros(n)
+        self.p = np.full(n, self.m * self.g / self.c_r)
+        self.xs = np.zeros(n)
+        self.vs = np.zeros(n)
+        p_init = self.params['hydraulics']['accumulator_initial_pa']
+        self.vg = np.full(n, hyd.accumulator_gas_volume(p_init, self.v0, self.p0, self.n_poly))
+        self.ps = np.full(n, p_init)
+        self.brake = np.ones(n, dtype=bool)
+        self.brake_slipping = np.zeros(n, dtype=bool)
+        self.tension = np.full(n, self.m * self.g)
+        self._cache_t = None
+
+    def set_brake(self, engaged):
+        """Engage (True) or release (False) the drum brake, scalar or (N,) bool."""
+        self.brake = np.broadcast_to(np.asarray(engaged, dtype=bool), (self.n,)).copy()
+
+    def finite(self) -> np.ndarray:
+        """(N,) True where the whole state is finite."""
+        ok = np.isfinite(self.P).all(axis=0) & np.isfinite(self.V).all(axis=0)
+        ok &= np.isfinite(self.L) & np.isfinite(self.u) & np.isfinite(self.p) & np.isfinite(self.ps)
+        return ok
+
+    def get_state(self) -> dict:
+        return {k: np.copy(getattr(self, k)) for k in
+                ('P', 'V', 'L', 'u', 'p', 'xs', 'vs', 'vg', 'ps',
+                 'brake', 'tension')} | {'t_s': self.t_s}
+
+    def set_state(self, state: dict):
+        for k, v in state.items():
+            if k == 't_s':
+                self.t_s = float(v)
+            else:
+                setattr(self, k, np.array(v, dtype=bool if k == 'brake' else float))
+        self._cache_t = None
+
+    # ------------------------------------------------------------------ step
+    def step(self, spool_command, duration_s: float):
+        """Advance every plant by duration_s with the spool command held (ZOH).
+
+        spool_command: scalar or (N,), clipped to [-1, 1] (non-finite -> 0)."""
+        cmd = np.broadcast_to(np.asarray(spool_command, dtype=float), (self.n,))
+        cmd = np.clip(np.where(np.isfinite(cmd), cmd, 0.0), -1.0, 1.0)
+        k = max(1, int(math.ceil(duration_s / self.max_step_s - 1e-9)))
+        h = duration_s / k
+        zoh = self._valve(h)
+        for _ in range(k):
+            self._substep(cmd, h, zoh)
+        self._cache_t = None
+
+    def _substep(self, cmd, h, zoh):
+        a = 0.5 * h
+        m, g = self.m, self.g
+        pos, vel = self.points.evaluate(self.t_s + a, (0, 1))
+        P, V = self.P, self.V
+        D = P - pos.T[self._tip_rows]                       # (3, N) tip -> payload
+        d = np.sqrt(np.einsum('ij,ij->j', D, D))
+        e = D / d
+        ez = e[2]
+        L, u, p = self.L, self.u, self.p
+        ve = np.einsum('ij,ij->j', e, V)                  # e.V
+        vae = np.einsum('ij,ij->j', e, np.broadcast_to(vel.T[self._tip_rows], D.shape))
+        k = self.ea / L
+        c = self.eta * k
+        t_raw = k * (d - L) + c * (ve - vae - u)
+        taut = t_raw > 0.0
+        if taut.all():
+            T = t_raw
+        else:
+            T = np.where(taut, t_raw, 0.0)
+            k = np.where(taut, k, 0.0)
+            c = np.where(taut, c, 0.0)
+        # brake: ideal lock up to its capacity, else slipping with its (dynamic) friction
+        brake = self.brake
+        f_s, f_d = self.f_s, self.f_d
+        c_r, c_h = self.c_r, self.c_h
+        if brake.any():
+            held = np.abs(T - c_r * p) <= self.brake_cap
+            locked = brake & held
+            slip = brake & ~held
+            self.brake_slipping = slip
+            u = np.where(locked, 0.0, u)
+            i_m = np.where(locked, 0.0, 1.0 / self.m_w)
+            if slip.any():
+                f_s = f_s + np.where(slip, self.brake_cap, 0.0)
+                f_d = f_d + np.where(slip, self.brake_cap, 0.0)
+        else:
+            i_m = 1.0 / self.m_w
+        # friction eq. (11)-(12) and its slope
+        if self.f_s or np.any(f_s):
+            ff, dff = hyd.stribeck_mu(u, f_s, f_d, self.v_s, self.v_d)
+        else:
+            ff, dff = 0.0, 0.0
+        # servo valve (exact ZOH) and orifice flow at the mean spool position
+        xn, vn = zoh.step(self.xs, self.vs, cmd)
+        xm = 0.5 * (self.xs + xn)
+        q, kc = hyd.orifice_flow(xm, p, self.ps, self.k_v, self.p_bv, self.p_lam)
+        # explicit increments h f(t + h/2, y)
+        r_u = (h * i_m) * (T - c_r * p - self.b_r * u + ff)
+        r_p = (h / c_h) * (q + c_r * u - self.c_s * p)
+        r_l = h * u
+        tm = T / m
+        r_pe = h * ve
+        r_ve = -h * (tm + g * ez)
+        # --- axial subsystem (closed-form solution of (I - a J) D = r)
+        d_p = 1.0 + (a / c_h) * (kc + self.c_s)
+        e_u = 1.0 + a * (self.b_r - dff) * i_m + (a * a * c_r * c_r / c_h) * i_m / d_p
+        r_uu = r_u - (a * c_r) * r_p * i_m / d_p
+        mu = a * (1.0 / m + i_m / e_u)
+        gk = a * k + c
+        r_sig = r_pe - r_l
+        nu = (r_ve - r_uu / e_u - k * r_sig * mu) / (1.0 + gk * mu)
+        f_inc = k * r_sig + gk * nu
+        dve = r_ve - (a / m) * f_inc
+        du = (r_uu + a * i_m * f_inc) / e_u
+        dp = (r_p + (a * c_r / c_h) * du) / d_p
+        dpe = r_pe + a * dve
+        # --- transverse subsystem (geometric stiffness T/d)
+        q_t = a * tm / d
+        # r_V_perp = h*(0,0,-g) - (e.h*(0,0,-g)) e ;  r_P_perp = h V - r_pe e
+        rv = (h * g) * ez * e
+        rv[2] -= h * g
+        rp = h * V - r_pe * e
+        dv = (rv - q_t * rp) / (1.0 + a * q_t)
+        self.P = P + rp + a * dv + dpe * e
+        self.V = V + dv + dve * e
+        self.L = L + (r_l + a * du)
+        self.u = u + du
+        self.p = p + dp
+        self.xs, self.vs = xn, vn
+        # supply: accumulator gas volume (explicit), pump compensator
+        qp = self.q_pump * np.minimum(np.maximum((self.p_cut - self.ps) * (1.0 / self.p_band), 0.0), 1.0)
+        vg = np.minimum(self.vg + h * (np.abs(q) - qp), self.v0)
+        self.vg = vg
+        self.ps = self.p0 * (self.v0 / vg) ** self.n_poly
+        self.t_s += h
+
+    # ------------------------------------------------------------------ outputs
+    def _outputs(self):
+        if self._cache_t == self.t_s:
+            return self._cache
+        n = self.n
+        pos, vel, acc = self.points.evaluate(self.t_s, (0, 1, 2))
+        if pos.shape[0] != n:
+            pos, vel, acc = (np.broadcast_to(x, (n, x.shape[1])) for x in (pos, vel, acc))
+        ix = self.points.index
+        D = self.P - pos.T[self._tip_rows]
+        d = np.sqrt(np.einsum('ij,ij->j', D, D))
+        e = D / d
+        sdot = np.einsum('ij,ij->j', e, self.V - vel.T[self._tip_rows]) - self.u
+        k = self.ea / self.L
+        tension = np.maximum(k * (d - self.L) + self.eta * k * sdot, 0.0)
+        out = {
+            'pos': pos, 'vel': vel, 'acc': acc, 'ix': ix, 'd': d,
+            'tension': tension,
+            'alpha': np.arccos(np.clip(e[0], -1.0, 1.0)),
+            'beta': np.arctan2(-D[2], D[1]),
+        }
+        self._cache, self._cache_t = out, self.t_s
+        return out
+
+    def truth(self) -> dict:
+        """Ground truth, the PlantTruth fields, arrays (N,) (sim_time_s: (N,) too)."""
+        o = self._outputs()
+        pos, vel, ix = o['pos'], o['vel'], o['ix']
+        deck_vz = vel[:, ix['deck_z']]
+        return {
+            'wave_elevation_m': pos[:, ix['wave']].copy(),
+            'crane_tip_z_m': pos[:, ix['tip_z']].copy(),
+            'crane_tip_vz_mps': vel[:, ix['tip_z']].copy(),
+            'target_deck_z_m': pos[:, ix['deck_z']].copy(),
+            'target_deck_vz_mps': deck_vz.copy(),
+            'payload_z_m': self.P[2].copy(),
+            'payload_vz_mps': self.V[2].copy(),
+            'relative_velocity_mps': self.V[2] - deck_vz,
+            'rope_length_m': self.L.copy(),
+            'rope_speed_mps': self.u.copy(),
+            'swing_alpha_rad': o['alpha'],
+            'swing_beta_rad': o['beta'],
+            'load_pressure_pa': self.p.copy(),
+            'rope_tension_n': o['tension'],
+            'spool_position': self.xs.copy(),
+            'rope_slack': o['tension'] <= self.slack_n,
+            'sim_time_s': np.full(self.n, self.t_s),
+        }
+
+    def sensors(self) -> dict:
+        """What the emulated devices measure (noise-free; devices.py adds errors)."""
+        o = self._outputs()
+        pos, vel, acc, ix = o['pos'], o['vel'], o['acc'], o['ix']
+        deck_vz = vel[:, ix['deck_z']]
+        return {
+            'heave_m': pos[:, ix['mru_z']] - self._mru_z0,
+            'heave_rate_mps': vel[:, ix['mru_z']].copy(),
+            'heave_accel_mps2': acc[:, ix['mru_z']].copy(),
+            'roll_rad': pos[:, ix['roll']].copy(),
+            'pitch_rad': pos[:, ix['pitch']].copy(),
+            'yaw_rad': pos[:, ix['yaw']].copy(),
+            'roll_rate_radps': vel[:, ix['roll']].copy(),
+            'pitch_rate_radps': vel[:, ix['pitch']].copy(),
+            'yaw_rate_radps': vel[:, ix['yaw']].copy(),
+            'relative_velocity_mps': self.V[2] - deck_vz,
+            'relative_distance_m': np.maximum(self.P[2] - pos[:, ix['deck_z']], 0.0),
+            'rope_length_m': self.L.copy(),
+            'rope_speed_mps': self.u.copy(),
+            'drum_speed_radps': self.u / self.r_d,
+            'load_pressure_pa': self.p.copy(),
+            'supply_pressure_pa': self.ps.copy(),
+            'accumulator_pressure_pa': self.ps.copy(),
+            'spool_position': self.xs.copy(),
+            'brake_engaged': self.brake.copy(),
+        }
+
+    def mechanical_energy(self) -> np.ndarray:
+        """Payload KE + PE + rope strain + drum KE + compressed-oil energy (J), (N,).
+
+        A conserved quantity only with a fixed crane tip, the valve closed and the losses
+        off (test_energy); rope strain energy 1/2 (EA/L_u) s^2."""
+        o = self._outputs()
+        s = np.maximum(o['d'] - self.L, 0.0)
+        k = self.ea / self.L
+        ke = 0.5 * self.m * np.einsum('ij,ij->j', self.V, self.V)
+        pe = self.m * self.g * self.P[2]
+        return ke + pe + 0.5 * k * s * s + 0.5 * self.m_w * self.u ** 2 + 0.5 * self.c_h * self.p ** 2
