@@ -21,7 +21,6 @@ import os
 import threading
 import time
 
-import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -99,9 +98,33 @@ def _stamp_s(msg) -> float:
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
+def yaml_overrides(params_file, overrides: dict | None = None) -> list:
+    """parameter_overrides for an in-process node from a params file (+ a dict)."""
+    values = {}
+    if params_file is not None:
+        from hcs_common.config import ConfigError, load_yaml
+        data = load_yaml(params_file)
+        section = data.get(NODE_NAME) or data.get(f'/{NODE_NAME}') or data.get('/**') or {}
+        if 'ros__parameters' not in section:
+            raise ConfigError(params_file, f'{NODE_NAME}.ros__parameters', 'missing section')
+        values.update(section['ros__parameters'])
+    values.update(overrides or {})
+    return [Parameter(k, value=v) for k, v in values.items()]
+
+
 class TunerNode(Node):
-    def __init__(self):
-        super().__init__(NODE_NAME)
+    """``params_file``/``overrides``/``context`` serve in-process use (tests); the
+    executable takes its parameters from --ros-args. ``evaluator_factory`` replaces
+    the plant model (sea_state -> evaluator with score()/confirm())."""
+
+    def __init__(self, params_file=None, overrides: dict | None = None, context=None,
+                 evaluator_factory=None):
+        kw = {}
+        if params_file is not None or overrides:
+            kw['parameter_overrides'] = yaml_overrides(params_file, overrides)
+        if context is not None:
+            kw['context'] = context
+        super().__init__(NODE_NAME, **kw)
         p = self.p = declare_parameters(self, SPECS)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         ga_params = {'selection_quantile': p['selection_quantile']}
@@ -125,11 +148,13 @@ class TunerNode(Node):
         self.limits = AcceptanceLimits(p['max_overshoot'], p['max_saturation_fraction'], p['growth_limit'])
         self.estimator = SeaStateEstimator(p['sea_window_s'], p['sea_min_window_s'], p['sea_min_freq_radps'],
                                            p['sea_max_freq_radps'])
-        from . import sea_model  # plant + controller cores (heavy); config errors surface here
-        self.model = sea_model.ModelBuilder(p['scenario'], p['controller_params_file'] or None,
-                                            self.weights, self.limits, p['horizon_s'],
-                                            p['model_control_dt_s'], p['model_seed'])
-        self.tuner = OnlineTuner(cfg, self.model.evaluator)
+        if evaluator_factory is None:
+            from . import sea_model  # plant + controller cores (heavy); config errors surface here
+            self.model = sea_model.ModelBuilder(p['scenario'], p['controller_params_file'] or None,
+                                                self.weights, self.limits, p['horizon_s'],
+                                                p['model_control_dt_s'], p['model_seed'])
+            evaluator_factory = self.model.evaluator
+        self.tuner = OnlineTuner(cfg, evaluator_factory)
         self.backoff = Backoff(p['retry_backoff_initial_s'], p['retry_backoff_max_s'])
 
         self._lock = threading.Lock()
@@ -341,7 +366,7 @@ class TunerNode(Node):
         return m
 
     def _publish(self, msg):
-        if self._stop.is_set() or not rclpy.ok():
+        if self._stop.is_set() or not self.context.ok():
             return
         try:
             self.report_pub.publish(msg)

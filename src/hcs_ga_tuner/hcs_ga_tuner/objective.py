@@ -48,6 +48,7 @@ from hcs_common.config import ConfigError
 from .ga_base import check_float
 
 SOURCE = 'hcs_ga_tuner.objective'
+RECORD = ('relative_velocity_mps',)   # the only truth field the objective reads
 
 
 @dataclass(frozen=True)
@@ -228,7 +229,7 @@ class PopulationEvaluator:
         law = self._law_mod.HeaveControlLaw(self.settings, n=n)
         law.set_gains(g[:, 0].copy(), g[:, 1].copy(), g[:, 2].copy())
         kw = dict(n=n, duration_s=self.duration_s if duration_s is None else duration_s,
-                  control_dt_s=self.control_dt_s, seed=self.seed)
+                  control_dt_s=self.control_dt_s, seed=self.seed, record=RECORD)
         if self.params is not None:
             kw['params'] = self.params
         with np.errstate(all='ignore'):
