@@ -41,6 +41,20 @@ fi
 # shellcheck disable=SC1091
 . scripts/env.sh
 
+# The scenario file is the operator's plan: validated before anything starts, and
+# its setpoint handed to the controller (the operator's set speed).
+if ! SP=$(python -c "
+import sys
+from hcs_common.config import ConfigError
+from hcs_plant_sim.scenario import load_scenario
+try:
+    s = load_scenario(sys.argv[1])
+except (ConfigError, FileNotFoundError) as exc:
+    sys.exit(f'demo.sh: {exc}')
+print(s.setpoint_mps, s.setpoint_ramp_mps2)
+" "$SCENARIO"); then exit 2; fi
+read -r SETPOINT_MPS SETPOINT_RAMP <<<"$SP"
+
 mkdir -p "$OUT/logs"
 OUT="$(cd "$OUT" && pwd)"
 rm -f "$OUT"/run*.mcap "$OUT/summary.json" "$OUT/report.png"
@@ -136,7 +150,7 @@ start plant_sim "$BIN/hcs_plant_sim/plant_sim" --ros-args --params-file config/p
 start mru_driver "$BIN/hcs_controller/mru_driver" --ros-args --params-file config/mru_driver.yaml "${CANP[@]}"
 start winch_sensor_driver "$BIN/hcs_controller/winch_sensor_driver" --ros-args --params-file config/winch_sensor_driver.yaml "${CANP[@]}"
 start servo_driver "$BIN/hcs_controller/servo_driver" --ros-args --params-file config/servo_driver.yaml "${CANP[@]}"
-CTRL_ARGS=(-p "scenario:=$SCENARIO")
+CTRL_ARGS=(-p "setpoint_mps:=$SETPOINT_MPS" -p "setpoint_ramp_mps2:=$SETPOINT_RAMP")
 [ "$COMPENSATION" = 0 ] && CTRL_ARGS+=(-p open_loop:=true)
 start controller "$BIN/hcs_controller/controller" --ros-args --params-file config/controller.yaml "${CTRL_ARGS[@]}"
 if [ "$TUNER" = 1 ]; then
@@ -162,7 +176,7 @@ done
 
 REPORT_RC=0
 if ls "$OUT"/run*.mcap >/dev/null 2>&1; then
-  "$BIN/hcs_bag/report" "$OUT/run.mcap" --out "$OUT" --scenario "$SCENARIO" > "$LOGS/report.log" 2>&1 || REPORT_RC=$?
+  "$BIN/hcs_bag/report" "$OUT/run.mcap" --out "$OUT" --print > "$LOGS/report.log" 2>&1 || REPORT_RC=$?
   cat "$LOGS/report.log"
 else
   echo "demo.sh: no MCAP was written (recorder log: $LOGS/recorder.log)" >&2
