@@ -1,0 +1,17 @@
+# hcs_bag recorder: every topic of the graph into MCAP, as rosbag2 writes it.
+# install/lib/hcs_bag/recorder --ros-args --params-file config/recorder.yaml -p output:=runs/x/run.mcap
+recorder:
+  ros__parameters:
+    output: runs/latest/run.mcap   # split files get _1, _2, ... suffixes
+    include: ".*"                  # regex, full match on the topic name
+    exclude: ""                    # regex, full match; empty = record everything included
+    discovery_period_s: 0.5        # late topics are picked up within this period
+    queue_depth: 1000              # keep-last depth of each subscription
+    chunk_size_bytes: 1048576      # close a chunk at 1 MiB ...
+    chunk_duration_s: 1.0          # ... or when its first message is 1 s old (SIGKILL loses <= this)
+    compression: zstd              # zstd | lz4 | none
+    max_file_size_bytes: 0         # split at this size; 0 = never
+    max_file_duration_s: 0.0       # split after this long; 0 = never
+    fsync: false                   # fsync every chunk (power-loss safety, costs I/O)
+    diagnostics_period_s: 1.0
+    executor: events               # events (rclpy EventsExecutor, lower CPU) | single
