@@ -18,9 +18,9 @@ tuner:
     seed: 0
     # real-coded chromosome (kp, ki, kd), section 4.2.1; inside the controller's ranges
     kp_min: 0.0
-    kp_max: 10.0
+    kp_max: 5.0
     ki_min: 0.0
-    ki_max: 100.0
+    ki_max: 60.0
     kd_min: 0.0
     kd_max: 0.5
     mutation_max: 0.5                # A of eq. (18)

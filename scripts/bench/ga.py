@@ -109,10 +109,17 @@ def tuner_bounds():
 
 
 def penalised(ev):
+    """The tuner's GA objective: J on the sea run, x2 unless accepted (sea run + calm step)."""
     def obj(x):
         s = ev.score(x)
-        return np.where(s.accepted, s.objective, s.objective * 2.0)
+        c = ev.confirm(x)
+        return np.where(s.accepted & c.accepted, s.objective, s.objective * 2.0)
     return obj
+
+
+def final_scores(ev, gains):
+    g = np.atleast_2d(gains)
+    return ev.score(g), ev.confirm(g)
 
 
 def bench_pid(scenarios, pop, generations, horizon_s, control_dt_s, seed=0):
@@ -125,14 +132,13 @@ def bench_pid(scenarios, pop, generations, horizon_s, control_dt_s, seed=0):
         ev = pid_problem(sc, horizon_s, control_dt_s)
         obj = penalised(ev)
         res = {}
-        s0 = ev.score(np.array([[ev.settings['kp'], ev.settings['ki'], ev.settings['kd']]]))
-        res['default_gains'] = _pid_row(s0, 0, [ev.settings['kp'], ev.settings['ki'], ev.settings['kd']], 1, 0.0)
+        g0 = [ev.settings['kp'], ev.settings['ki'], ev.settings['kd']]
+        res['default_gains'] = _pid_row(final_scores(ev, g0), 0, g0, 1, 0.0)
         for name, mod in (('improved', improved_ga), ('traditional', traditional_ga)):
             t0 = time.perf_counter()
             r = mod.run(obj, b, population_size=pop, max_generations=generations, seed=seed)
             wall = time.perf_counter() - t0
-            s = ev.score(r.best_x[None, :])
-            res[name] = _pid_row(s, 0, r.best_x, r.evaluations, wall)
+            res[name] = _pid_row(final_scores(ev, r.best_x), 0, r.best_x, r.evaluations, wall)
             res[name]['history'] = [_num(h.best_so_far_value) for h in r.history]
         # DE at the same budget: S = popsize*dim individuals per iteration
         S = de_popsize(pop, 3) * 3
@@ -146,17 +152,21 @@ def bench_pid(scenarios, pop, generations, horizon_s, control_dt_s, seed=0):
         r = differential_evolution(f, b, popsize=de_popsize(pop, 3), maxiter=iters, seed=seed, tol=0.0,
                                    atol=0.0, polish=False, vectorized=True, updating='deferred')
         wall = time.perf_counter() - t0
-        s = ev.score(np.asarray(r.x)[None, :])
-        res['scipy_de'] = _pid_row(s, 0, r.x, nfev[0], wall)
+        res['scipy_de'] = _pid_row(final_scores(ev, r.x), 0, r.x, nfev[0], wall)
         out['scenarios'][sc] = res
     return out
 
 
-def _pid_row(s, k, gains, evals, wall):
+def _pid_row(sc, k, gains, evals, wall):
+    """Figures of the best gains: J and RMS error on the sea run; overshoot and settling
+    time (2 % band) of the calm-sea step response (the acceptance test), plus the sea
+    run's own 'overshoot' (crossing of the set point by the compensation residual)."""
+    s, c = sc
     return {'objective': _num(s.objective[k]), 'kp': float(gains[0]), 'ki': float(gains[1]),
-            'kd': float(gains[2]), 'overshoot_fraction': _num(s.overshoot_fraction[k]),
-            'settling_time_s': _num(s.settling_time_s[k]), 'rms_error_mps': _num(s.rms_error[k]),
-            'accepted': bool(s.accepted[k]), 'evaluations': int(evals), 'wall_s': wall}
+            'kd': float(gains[2]), 'overshoot_fraction': _num(c.overshoot_fraction[k]),
+            'settling_time_s': _num(c.settling_time_s[k]), 'rms_error_mps': _num(s.rms_error[k]),
+            'sea_run_overshoot_fraction': _num(s.overshoot_fraction[k]),
+            'accepted': bool(s.accepted[k] and c.accepted[k]), 'evaluations': int(evals), 'wall_s': wall}
 
 
 def bench_throughput(scenario, pop, horizon_s, control_dt_s, repeats=2):

@@ -226,7 +226,7 @@ class PopulationEvaluator:
         if g.ndim != 2 or g.shape[1] != 3 or g.shape[0] == 0:
             raise ValueError(f'gains: expected (P, 3) kp, ki, kd rows, got shape {g.shape}')
         n = g.shape[0]
-        law = self._law_mod.HeaveControlLaw(self.settings, n=n)
+        law = self._law_mod.HeaveControlLaw(None, n=n, base=self.settings)
         law.set_gains(g[:, 0].copy(), g[:, 1].copy(), g[:, 2].copy())
         kw = dict(n=n, duration_s=self.duration_s if duration_s is None else duration_s,
                   control_dt_s=self.control_dt_s, seed=self.seed, record=RECORD)
@@ -249,6 +249,9 @@ class PopulationEvaluator:
         self.last_scores, self.last_result = s, res
         return s
 
+    def __call__(self, gains: np.ndarray) -> np.ndarray:
+        return self.score(gains).objective
+
     def confirm(self, gains: np.ndarray) -> Scores:
         """Full acceptance incl. overshoot; with 'calm_step', on the calm-sea step response."""
         if self.overshoot_test == 'sea':
@@ -268,7 +271,3 @@ def calm_copy(scenario):
     calm = {'type': 'harmonic', 'height_m': 0.0, 'omega_radps': 1.0, 'phase_rad': 0.0, 'random_B_m': 0.0,
             'random_band_radps': 0.3, 'random_components': 16}
     return dataclasses.replace(scenario, sea=calm)
-
-    def __call__(self, gains: np.ndarray) -> np.ndarray:
-        return self.score(gains).objective
-
