@@ -1,0 +1,135 @@
+"""Online tuning end to end, on the real multi-process graph: plant_sim runs
+paper_case1, CAN between the plant and the drivers, the controller starts with
+deliberately poor gains, and the tuner (own process) estimates the sea, tunes on
+the batch model and pushes kp/ki/kd to the controller while it compensates.
+
+Pass: within 120 s of compensation the measured RMS tracking error (true relative
+velocity - set point, from /hcs/sim/truth) over the last 20 s is at most half of the
+RMS before the tuner's first applied push, and the control loop keeps its deadline
+(missed periods reported by the controller stay below 2 % of the periods)."""
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from hcs_common.graph import Graph, wait_for
+
+rclpy = pytest.importorskip('rclpy')
+
+pytestmark = pytest.mark.graph
+
+SCENARIO = 'paper_case1'
+POOR_GAINS = {'kp': 0.1, 'ki': 0.5, 'kd': 0.0}     # stable but sluggish on the plant model
+BUDGET_S = 120.0
+FINAL_WINDOW_S = 20.0
+TUNER = {'scenario': SCENARIO, 'population_size': 16, 'generations_per_run': 8, 'horizon_s': 20.0,
+         'sea_min_window_s': 15.0, 'sea_window_s': 40.0, 'worker_nice': 10}
+
+
+class Probe:
+    """Test-side subscriber on the graph's domain."""
+
+    def __init__(self, domain_id):
+        from hcs_msgs.msg import ControllerStatus, PlantTruth, TuningReport
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import qos_profile_sensor_data
+        self.ctx = rclpy.context.Context()
+        rclpy.init(context=self.ctx, domain_id=domain_id)
+        self.node = rclpy.create_node('tuner_integration_probe', context=self.ctx)
+        self.truth, self.status, self.reports = [], [], []
+        self.lock = threading.Lock()
+        self.node.create_subscription(PlantTruth, '/hcs/sim/truth', self._truth, qos_profile_sensor_data)
+        self.node.create_subscription(PlantTruth, '/hcs/sim/truth', self._truth, 100)
+        self.node.create_subscription(ControllerStatus, '/hcs/controller/status', self._status, 100)
+        self.node.create_subscription(TuningReport, '/hcs/tuner/report', self._report, 100)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self.stop = threading.Event()
+        self.th = threading.Thread(target=self._spin, daemon=True)
+        self.th.start()
+
+    def _spin(self):
+        while not self.stop.is_set():
+            self.ex.spin_once(timeout_sec=0.05)
+
+    def _truth(self, m):
+        with self.lock:
+            if not self.truth or m.sim_time_s != self.truth[-1][0]:
+                self.truth.append((m.sim_time_s, time.monotonic(), m.relative_velocity_mps))
+
+    def _status(self, m):
+        with self.lock:
+            self.status.append((time.monotonic(), m.mode, m.setpoint_mps, m.missed_periods, m.kp, m.ki,
+                                m.kd, m.gains_revision))
+
+    def _report(self, m):
+        with self.lock:
+            self.reports.append((time.monotonic(), m))
+
+    def close(self):
+        self.stop.set()
+        self.th.join(5)
+        self.ex.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.ctx)
+
+
+def rms_error(truth, t0, t1, setpoint):
+    e = [v - setpoint for (_, tw, v) in truth if t0 <= tw < t1]
+    return math.sqrt(float(np.mean(np.square(e)))) if len(e) > 20 else math.nan
+
+
+def test_tuner_halves_the_tracking_error_within_120_s(tmp_path):
+    with Graph(tmp_path) as g:
+        probe = Probe(g.domain.domain_id)
+        try:
+            g.start_can()
+            g.start('hcs_plant_sim', 'plant_sim', 'plant_sim.yaml', {'scenario': SCENARIO}, can=True)
+            for exe in ('mru_driver', 'winch_sensor_driver', 'servo_driver'):
+                g.start('hcs_controller', exe, f'{exe}.yaml', can=True)
+            g.start('hcs_controller', 'controller', 'controller.yaml', dict(POOR_GAINS))
+            g.start('hcs_ga_tuner', 'tuner', 'tuner.yaml', TUNER)
+            g.start('hcs_controller', 'mode_client', 'mode_client.yaml', extra_args=['--scenario', SCENARIO])
+
+            def compensating():
+                with probe.lock:
+                    return any(s[1] == 'COMPENSATING' for s in probe.status)
+            wait_for(compensating, 60.0, what='controller COMPENSATING')
+            with probe.lock:
+                t_comp = next(s[0] for s in probe.status if s[1] == 'COMPENSATING')
+                setpoint = -0.3
+            deadline = t_comp + BUDGET_S
+
+            def applied():
+                with probe.lock:
+                    return any(r.applied for _, r in probe.reports)
+            while time.monotonic() < deadline and not g.dead():
+                time.sleep(0.5)
+            assert not g.dead(), {n: g.procs[n].log_text()[-3000:] for n in g.dead()}
+            assert applied(), 'the tuner never pushed gains: ' + repr(
+                [r.reason for _, r in probe.reports[-5:]]) + g.procs['tuner'].log_text()[-3000:]
+            with probe.lock:
+                t_push = next(t for t, r in probe.reports if r.applied)
+                truth = list(probe.truth)
+                status = list(probe.status)
+                reports = [r for _, r in probe.reports]
+            before = rms_error(truth, t_comp + 4.0, t_push, setpoint)
+            after = rms_error(truth, deadline - FINAL_WINDOW_S, deadline, setpoint)
+            comp = [s for s in status if s[0] >= t_comp]
+            missed = comp[-1][3] - comp[0][3]
+            periods = (comp[-1][0] - comp[0][0]) * 200.0
+            print(f'RMS error before the first push {before:.4f} m/s, last {FINAL_WINDOW_S:.0f} s {after:.4f} '
+                  f'm/s ({100 * (1 - after / before):.0f} % lower); first push {t_push - t_comp:.1f} s after '
+                  f'compensation start; pushes {sum(r.applied for r in reports)}; final gains '
+                  f'kp={comp[-1][4]:.3g} ki={comp[-1][5]:.3g} kd={comp[-1][6]:.3g}; missed periods '
+                  f'{missed} of ~{periods:.0f}')
+            assert math.isfinite(before) and math.isfinite(after)
+            assert after <= 0.5 * before
+            assert all(s[1] == 'COMPENSATING' for s in comp[-50:]), 'the loop left COMPENSATING'
+            assert missed <= 0.02 * periods
+        finally:
+            probe.close()
