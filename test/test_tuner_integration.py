@@ -43,7 +43,6 @@ class Probe:
         self.truth, self.status, self.reports = [], [], []
         self.lock = threading.Lock()
         self.node.create_subscription(PlantTruth, '/hcs/sim/truth', self._truth, qos_profile_sensor_data)
-        self.node.create_subscription(PlantTruth, '/hcs/sim/truth', self._truth, 100)
         self.node.create_subscription(ControllerStatus, '/hcs/controller/status', self._status, 100)
         self.node.create_subscription(TuningReport, '/hcs/tuner/report', self._report, 100)
         self.ex = SingleThreadedExecutor(context=self.ctx)
