@@ -4,7 +4,7 @@
   ``offered_qos_profiles`` and ``topic_type_hash`` metadata;
 - zstd chunks, closed when they reach ``chunk_size`` bytes or when their first message is
   ``chunk_duration_s`` old (checked on every write and by :meth:`poll`, which a recorder
-  calls from a timer), then flushed to the OS: after a SIGKILL at most
+  calls from a timer every chunk_duration_s / 10), then flushed to the OS: after a SIGKILL at most
   ``chunk_duration_s`` of data is lost and ``recover`` restores the rest;
 - a ``rosbag2`` metadata record (``serialized_metadata``, rosbag2 metadata version 8)
   written on close of each file;
@@ -56,6 +56,9 @@ class BagWriter:
         self.base_path = path
         self.chunk_size = int(chunk_size)
         self.chunk_duration_ns = int(chunk_duration_s * 1e9)
+        # a chunk closes at 90 % of its duration: with poll() called every 10 % (the
+        # recorder's timer) no message waits longer than chunk_duration_s unflushed
+        self._age_limit_ns = int(0.9 * self.chunk_duration_ns)
         self.compression = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
                             'none': CompressionType.NONE, '': CompressionType.NONE}[compression]
         self.max_file_size = int(max_file_size_bytes)
@@ -147,7 +150,7 @@ class BagWriter:
     def poll(self) -> None:
         """Close the open chunk if it is ``chunk_duration_s`` old; split if due."""
         now = self._clock()
-        if self._chunk_open_since is not None and now - self._chunk_open_since >= self.chunk_duration_ns:
+        if self._chunk_open_since is not None and now - self._chunk_open_since >= self._age_limit_ns:
             self._flush()
         if self.files[-1].messages and self._split_due(now):
             self._rotate()

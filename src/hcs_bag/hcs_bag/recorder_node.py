@@ -91,7 +91,7 @@ class Recorder(Node):
         self._rate_mark = (time.monotonic(), 0)
         self._rate = 0.0
         self.create_timer(p['discovery_period_s'], self.discover)
-        self.create_timer(min(0.1, p['chunk_duration_s'] / 4), self.poll)
+        self.create_timer(p['chunk_duration_s'] / 10, self.poll)
         self.diag = DiagnosticsPublisher(self, self.collect, p['diagnostics_period_s'])
         self.get_logger().info(f'recording to {p["output"]} (include {p["include"]!r}, '
                                f'exclude {p["exclude"]!r}, chunks <= {p["chunk_duration_s"]} s)')

@@ -1,0 +1,65 @@
+"""Test subscriber: raw bytes and receive times of some topics, dumped to a file.
+
+    python -m hcs_bag.testing_sub --topic /a:std_msgs/msg/String --topic /b:... \
+        --expect 600 --out got.pickle [--timeout 60]
+
+Writes a pickle {topic: [(receive_wall_ns, bytes), ...]} when ``--expect`` messages in
+total arrived, on SIGINT/SIGTERM, or at the timeout.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import pickle
+import sys
+import time
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--topic', action='append', default=[], help='TOPIC:pkg/msg/Type')
+    ap.add_argument('--expect', type=int, default=0)
+    ap.add_argument('--timeout', type=float, default=120.0)
+    ap.add_argument('--out', required=True)
+    ap.add_argument('--best-effort', action='store_true')
+    args = ap.parse_args(argv)
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from .typesupport import get_message
+    rclpy.init()
+    node = Node('testing_sub')
+    got: dict[str, list] = {}
+    total = [0]
+    qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.BEST_EFFORT if args.best_effort
+                     else ReliabilityPolicy.RELIABLE)
+    for spec in args.topic:
+        topic, typ = spec.split(':', 1)
+        got[topic] = []
+
+        def cb(data, _l=got[topic]):
+            _l.append((time.time_ns(), data))
+            total[0] += 1
+        node.create_subscription(get_message(typ), topic, cb, qos, raw=True)
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    deadline = time.monotonic() + args.timeout
+    try:
+        while rclpy.ok() and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.05)
+            if args.expect and total[0] >= args.expect:
+                break
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    with open(args.out + '.tmp', 'wb') as f:
+        pickle.dump(got, f)
+    os.replace(args.out + '.tmp', args.out)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
