@@ -114,6 +114,8 @@ class CanDriverNode(Node):
             try:
                 self.on_frame(dec, stamp, t_s)
             except Exception as exc:  # noqa: BLE001 - a handler bug must not stop the bus
+                if self._stop.is_set() or not self.context.ok():
+                    break  # ROS is shutting down under us (SIGINT): publishing is over
                 self.handler_errors += 1
                 if self.handler_errors <= 5:
                     self.get_logger().error(f'frame handler failed on {dec.name}: {exc!r}')
@@ -123,7 +125,16 @@ class CanDriverNode(Node):
             self.get_logger().info(f'CAN bus reconnected (reconnects={self.bus.reconnects})')
         else:
             self.get_logger().warning(f'CAN bus error: {self.bus.last_error}; reconnecting')
-        self.diagnostics.publish_now()
+        self.publish_diagnostics_now()
+
+    def publish_diagnostics_now(self):
+        """From any thread; a no-op once ROS is shutting down."""
+        if self._stop.is_set() or not self.context.ok():
+            return
+        try:
+            self.diagnostics.publish_now()
+        except Exception:  # noqa: BLE001 - context invalidated between check and publish
+            pass
 
     def on_frame(self, dec: Decoded, stamp, t_s: float):
         raise NotImplementedError

@@ -40,6 +40,7 @@ class Probe:
         n.create_subscription(ServoCommand, '/hcs/servo/command', self._keep(self.commands), be)
         n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, qos)
         self.cmd_pub = n.create_publisher(ServoCommand, '/hcs/servo/command', qos)
+        self.winch_pub = n.create_publisher(WinchState, '/hcs/winch/state', qos)
         self.set_mode_client = n.create_client(SetMode, '/hcs/controller/set_mode')
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(n)
@@ -87,6 +88,13 @@ class Probe:
         m.spool_command = float(spool)
         m.mode = mode
         self.cmd_pub.publish(m)
+
+    def publish_winch(self, **fields):
+        m = WinchState()
+        m.header.stamp = self.node.get_clock().now().to_msg()
+        for k, v in fields.items():
+            setattr(m, k, v)
+        self.winch_pub.publish(m)
 
     def set_mode(self, mode: str, timeout_s: float = 10.0):
         if not self.set_mode_client.wait_for_service(timeout_sec=timeout_s):

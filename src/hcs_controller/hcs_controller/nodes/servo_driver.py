@@ -18,7 +18,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from hcs_common.can_codec import AliveCounter, FrameError
 from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
 
-from ..drivers.servo import ServoCommandCore
+from ..drivers.servo import MODE_ENUM, STATUS_WATCHDOG, ServoCommandCore
 from .driver_base import CanDriverNode
 
 PARAMS = [
@@ -83,10 +83,10 @@ class ServoDriver(CanDriverNode):
                 wait = self.core.next_deadline(time.monotonic())
                 tripped_now = self.core.watchdog_trips > self._reported_trips
                 self._reported_trips = self.core.watchdog_trips
-            if tripped_now:
+            if tripped_now and not self._stop.is_set() and self.context.ok():
                 self.get_logger().warning(
                     f"no servo command for {self.core.timeout_s:.3f} s: spool 0, brake engaged")
-                self.diagnostics.publish_now()
+                self.publish_diagnostics_now()
             self._stop.wait(max(wait, 0.0005))
 
     def on_frame(self, dec, stamp, t_s):
@@ -114,9 +114,15 @@ class ServoDriver(CanDriverNode):
         return OK, '', st
 
     def close(self):
-        super().close()
+        # last word to the amplifier: spool 0, HOLD, brake engaged
+        self._stop.set()
         if self._wd_thread.is_alive():
             self._wd_thread.join(2.0)
+        with self._lock:
+            self._send({'Servo_SpoolCommand': 0.0, 'Servo_Mode': MODE_ENUM['HOLD'],
+                        'Servo_BrakeRelease': 0},
+                       STATUS_WATCHDOG)
+        super().close()
 
 
 def main(args=None):

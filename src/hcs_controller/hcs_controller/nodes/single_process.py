@@ -1,0 +1,64 @@
+"""single_process: the controller and the three CAN drivers in one process on one
+executor (lowest frame-in to frame-out latency; the separate executables stay).
+
+Parameters: each node reads its own section of config/<node>.yaml (controller,
+mru_driver, winch_sensor_driver, servo_driver), which this executable loads first;
+config/single_process.yaml (or any --params-file / -p given on the command line)
+comes after them and overrides. Executor: SingleThreadedExecutor (rclpy's
+experimental EventsExecutor was tried: the controller's steady-clock timer did not
+fire under it and SIGINT did not end the spin, Jazzy rclpy 7.1.5).
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+
+from rclpy.executors import SingleThreadedExecutor
+
+from hcs_common import paths
+from hcs_common.ros_helpers import run_nodes
+
+from .mru_driver import MruDriver
+from .servo_driver import ServoDriver
+from .winch_sensor_driver import WinchSensorDriver
+
+NODE_YAMLS = ('controller', 'mru_driver', 'winch_sensor_driver', 'servo_driver')
+
+
+def controller_factory():
+    try:
+        mod = importlib.import_module('hcs_controller.nodes.controller_node')
+    except ImportError as exc:
+        raise ValueError(f'single_process: controller node not available ({exc})') from None
+    return mod.ControllerNode()
+
+
+def with_node_yamls(argv: list[str]) -> list[str]:
+    """argv with --params-file config/<node>.yaml for every node, placed before any
+    params file or -p of the caller so that those override."""
+    files = []
+    for name in NODE_YAMLS:
+        path = paths.config_dir() / f'{name}.yaml'
+        if not path.is_file():
+            raise ValueError(f'single_process: parameter file {path} not found')
+        files += ['--params-file', str(path)]
+    argv = list(argv)
+    if '--ros-args' in argv:
+        i = argv.index('--ros-args') + 1
+        return argv[:i] + files + argv[i:]
+    return argv + ['--ros-args'] + files
+
+
+def main(args=None):
+    argv = list(sys.argv if args is None else args)
+    try:
+        argv = with_node_yamls(argv)
+    except ValueError as exc:
+        print(f'[hcs] configuration error: {exc}', file=sys.stderr, flush=True)
+        return 2
+    return run_nodes([controller_factory, MruDriver, WinchSensorDriver, ServoDriver], args=argv,
+                     executor_cls=SingleThreadedExecutor)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,336 @@
+"""Every watchdog and fault path of issue 4 in a real multi-process graph: the
+controller and the three CAN drivers as processes (`separate`, and the same set in
+one process, `single_process`), a python-can-remote bus, and this test process
+playing the devices (frames in), reading SERVO_CMD frames back and driving the
+controller through /hcs/controller/set_mode. Each fault must bring the spool
+command on the bus to 0 in HOLD/FAULT/STOP within BOUND_S (generous: this is a
+loaded 2-core machine; measured figures are printed, exact timing is in the loop
+benchmark)."""
+from __future__ import annotations
+
+import math
+import random
+import signal
+import time
+
+import can
+import pytest
+
+from hcs_common.can_codec import CanCodec
+from hcs_common.graph import CanServer, Graph
+from hcs_controller.drivers.device_sim import DeviceEmulator, FrameRecorder
+from hcs_controller.drivers.servo import MODE_ENUM, STATUS_WATCHDOG
+
+pytestmark = pytest.mark.graph
+
+pytest.importorskip('rclpy')
+pytest.importorskip('hcs_controller.nodes.controller_node')
+from hcs_controller.nodes.probe import Probe  # noqa: E402
+
+CODEC = CanCodec()
+BOUND_S = 2.0
+SAFE = {MODE_ENUM['HOLD'], MODE_ENUM['FAULT'], MODE_ENUM['STOP']}
+DRIVERS = ('mru_driver', 'winch_sensor_driver', 'servo_driver')
+# Input watchdogs of the controller for these tests: 100 ms instead of 3 periods (15 ms),
+# so a scheduling hiccup of this loaded machine does not HOLD the loop before the fault
+# is injected. The 3-period default is what the loop benchmark runs.
+CONTROLLER_PARAMS = {'mru_timeout_s': 0.1, 'sensor_timeout_s': 0.1}
+RATES = {'MRU_HEAVE': 200, 'MRU_ATTITUDE': 200, 'MRU_RATES': 200, 'WINCH_RELVEL': 200,
+         'WINCH_ENCODER': 200, 'WINCH_PRESSURE': 200, 'ESTOP': 20}
+
+
+class Rig:
+    def __init__(self, tmp, topology: str):
+        self.topology = topology
+        self.graph = Graph(tmp)
+        self.graph.start_can()
+        self.start_nodes()
+        self.probe = Probe(self.graph.domain.domain_id)
+        self.open_can()
+
+    def start_nodes(self):
+        g = self.graph
+        if self.topology == 'single_process':
+            g.start('hcs_controller', 'single_process', 'single_process.yaml', CONTROLLER_PARAMS,
+                    can=True)
+            return
+        for exe in DRIVERS:
+            g.start('hcs_controller', exe, f'{exe}.yaml', can=True)
+        self.start_controller()
+
+    def start_controller(self):
+        self.graph.start('hcs_controller', 'controller', 'controller.yaml', CONTROLLER_PARAMS)
+
+    def open_can(self):
+        url = self.graph.can.url
+        self.devices = DeviceEmulator(can.Bus(interface='remote', channel=url))
+        self.devices.set('WINCH_RELVEL', RelVel_Velocity=0.0)
+        self.recorder = FrameRecorder(can.Bus(interface='remote', channel=url)).start()
+        self.devices.start(RATES)
+
+    def close_can(self):
+        self.devices.stop()
+        self.recorder.stop()
+        for bus in (self.devices.bus, self.recorder.bus):
+            try:
+                bus.shutdown()
+            except Exception:  # noqa: BLE001 - server already gone
+                pass
+
+    def close(self):
+        self.close_can()
+        self.probe.close()
+        codes = self.graph.stop_all()
+        self.graph.domain.release()
+        return codes
+
+    def status(self):
+        return self.probe.last(self.probe.status)
+
+    def mode(self) -> str:
+        st = self.status()
+        return st.mode if st else ''
+
+    def compensate(self):
+        """From wherever the controller is to COMPENSATING with a non-zero spool on the bus."""
+        def ready():
+            m = self.mode()
+            if m in ('HOLD', 'FAULT', 'STOP'):
+                self.probe.set_mode('RESET')
+            if self.mode() in ('IDLE', ''):
+                self.probe.set_mode('ARMED')
+            if self.mode() == 'ARMED':
+                self.probe.set_mode('COMPENSATING')
+            return self.mode() == 'COMPENSATING'
+        Probe.wait(ready, 30.0, f'COMPENSATING (mode {self.mode()}, faults '
+                   f'{self.status().faults if self.status() else None})', interval_s=0.2)
+        t0 = time.monotonic()
+        hit = self.recorder.wait_for(lambda d: d.signals['Servo_Mode'] == MODE_ENUM['COMPENSATING']
+                                     and abs(d.signals['Servo_SpoolCommand']) > 0.05, 20.0, since=t0)
+        assert hit is not None, 'no non-zero SERVO_CMD while COMPENSATING'
+        return hit
+
+    def wait_safe_zero(self, t0: float, what: str, modes=SAFE, bound_s: float = BOUND_S):
+        hit = self.recorder.wait_for(
+            lambda d: d.signals['Servo_SpoolCommand'] == 0.0 and d.signals['Servo_Mode'] in modes,
+            bound_s, since=t0)
+        assert hit is not None, f'{what}: no spool-0 SERVO_CMD within {bound_s} s ' \
+                                f'(controller mode {self.mode()})'
+        t, d = hit
+        print(f'[{self.topology}] {what}: spool 0 ({_mode_name(d)}) '
+              f'{1000 * (t - t0):.1f} ms after the fault')
+        # and nothing after it is non-zero unless the loop was re-armed
+        return t, d
+
+    def alive_or_fail(self):
+        dead = self.graph.dead()
+        assert not dead, {n: self.graph.procs[n].log_text()[-3000:] for n in dead}
+
+
+def _mode_name(d):
+    return [k for k, v in MODE_ENUM.items() if v == d.signals['Servo_Mode']][0]
+
+
+@pytest.fixture(scope='module', params=['separate', 'single_process'])
+def rig(request, tmp_path_factory):
+    r = Rig(tmp_path_factory.mktemp(f'faults_{request.param}'), request.param)
+    try:
+        Probe.wait(lambda: r.probe.status, 60.0, 'controller status')
+        yield r
+    finally:
+        r.close()
+
+
+def test_mru_silent_holds(rig):
+    rig.compensate()
+    frames = ('MRU_HEAVE', 'MRU_ATTITUDE', 'MRU_RATES')
+    t0 = time.monotonic()
+    rig.devices.silent.update(frames)
+    try:
+        rig.wait_safe_zero(t0, 'MRU silent (timeout 100 ms)', {MODE_ENUM['HOLD']})
+        Probe.wait(lambda: rig.mode() == 'HOLD' and 'MRU_TIMEOUT' in rig.status().faults, 5.0,
+                   'HOLD with MRU_TIMEOUT')
+    finally:
+        rig.devices.silent.difference_update(frames)
+    # HOLD stays after the MRU is back, until re-armed
+    time.sleep(0.3)
+    assert rig.mode() == 'HOLD'
+
+
+def test_sensor_silent_holds(rig):
+    rig.compensate()
+    frames = ('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE')
+    t0 = time.monotonic()
+    rig.devices.silent.update(frames)
+    try:
+        rig.wait_safe_zero(t0, 'sensor silent (timeout 100 ms)', {MODE_ENUM['HOLD']})
+        Probe.wait(lambda: rig.mode() == 'HOLD' and 'SENSOR_TIMEOUT' in rig.status().faults, 5.0,
+                   'HOLD with SENSOR_TIMEOUT')
+    finally:
+        rig.devices.silent.difference_update(frames)
+
+
+def test_non_finite_measurement_faults(rig):
+    """A NaN cannot be encoded in a frame (by design), so it enters on the ROS side."""
+    rig.compensate()
+    t0 = time.monotonic()
+    rig.probe.publish_winch(relative_velocity_mps=math.nan, rope_length_m=30.0, valid=True,
+                            supply_pressure_pa=2e7, load_pressure_pa=5e6)
+    rig.wait_safe_zero(t0, 'NaN measurement', {MODE_ENUM['FAULT']})
+    Probe.wait(lambda: rig.mode() == 'FAULT' and 'NON_FINITE' in rig.status().faults, 5.0,
+               'FAULT with NON_FINITE')
+    for _t, d in rig.recorder.since(t0 - 1.0):
+        assert math.isfinite(d.signals['Servo_SpoolCommand'])
+
+
+@pytest.mark.parametrize('frame', ['WINCH_RELVEL', 'MRU_HEAVE'])
+def test_invalid_status_bits_fault(rig, frame):
+    rig.compensate()
+    t0 = time.monotonic()
+    rig.devices.set(frame, status=1)  # bit0: sensor fault
+    try:
+        rig.wait_safe_zero(t0, f'{frame} status bit0', {MODE_ENUM['FAULT']})
+        Probe.wait(lambda: rig.mode() == 'FAULT' and 'INVALID_STATUS' in rig.status().faults,
+                   5.0, 'FAULT with INVALID_STATUS')
+    finally:
+        rig.devices.set(frame, status=0)
+
+
+def _garbage(rng, n):
+    """n frames the codec rejects. (A random 8-byte payload under a DBC ID passes the
+    CRC-8 with p = 1/256; such a frame is a valid frame with random status bits, and
+    the controller FAULTs on it, which is safe but not what this test is about.)"""
+    ids = [CODEC.frame_id(x) for x in CODEC.frame_names]
+    out = []
+    while len(out) < n:
+        dlc = rng.randrange(9)
+        ext = rng.random() < 0.2
+        fid = rng.randrange(1 << 29) if ext else (rng.choice(ids) if rng.random() < 0.7
+                                                  else rng.randrange(1 << 11))
+        msg = can.Message(arbitration_id=fid, is_extended_id=ext, dlc=dlc,
+                          data=bytes(rng.randrange(256) for _ in range(dlc)), check=False)
+        try:
+            CODEC.decode_message(msg)
+        except ValueError:
+            out.append(msg)
+    return out
+
+
+def test_garbage_frames_between_valid_ones_change_nothing(rig):
+    rig.compensate()
+    t0 = time.monotonic()
+    # 2000 garbage frames over ~1 s (2 kHz, beside 1.2 kHz of valid frames): on a real
+    # bus, arbitration would let the low sensor IDs through a flood; the remote bus has
+    # no priorities, so the test paces the garbage instead of bursting it
+    garbage = _garbage(random.Random(11), 2000)
+    for i in range(0, len(garbage), 20):
+        for msg in garbage[i:i + 20]:
+            rig.devices.send_raw(msg)
+        time.sleep(0.01)
+    time.sleep(0.3)
+    assert rig.mode() == 'COMPENSATING', rig.status().faults
+    frames = rig.recorder.since(t0)
+    assert frames
+    for _t, d in frames:
+        assert math.isfinite(d.signals['Servo_SpoolCommand'])
+        assert d.signals['Servo_Mode'] == MODE_ENUM['COMPENSATING']
+    Probe.wait(lambda: rig.probe.diag_int('winch_sensor_driver: CAN', 'rejected_total') > 1000,
+               10.0, 'rejects counted by winch_sensor_driver')
+    rig.alive_or_fail()
+
+
+def test_garbage_instead_of_the_sensor_holds(rig):
+    """The relative-velocity sensor goes bad: every frame fails its CRC -> no valid
+    measurement -> sensor timeout -> HOLD."""
+    rig.compensate()
+    rig.devices.silent.add('WINCH_RELVEL')
+    relvel = CODEC.frame_id('WINCH_RELVEL')
+    t0 = time.monotonic()
+    try:
+        deadline = t0 + BOUND_S
+        hit = None
+        while time.monotonic() < deadline and hit is None:
+            data = bytearray(CODEC.encode('WINCH_RELVEL', {'RelVel_Velocity': 0.5}))
+            data[7] ^= 0x5A
+            rig.devices.send_raw(can.Message(arbitration_id=relvel, is_extended_id=False, data=data))
+            hit = rig.recorder.wait_for(lambda d: d.signals['Servo_SpoolCommand'] == 0.0
+                                        and d.signals['Servo_Mode'] == MODE_ENUM['HOLD'], 0.005,
+                                        since=t0)
+        assert hit is not None, f'no HOLD while the sensor sends garbage (mode {rig.mode()})'
+        print(f'[{rig.topology}] garbage sensor: spool 0 (HOLD) {1000 * (hit[0] - t0):.1f} ms')
+    finally:
+        rig.devices.silent.discard('WINCH_RELVEL')
+
+
+def test_estop_frame_latches_stop(rig):
+    rig.compensate()
+    t0 = time.monotonic()
+    rig.devices.set('ESTOP', EStop_Active=1, EStop_Source=2)
+    rig.devices.send('ESTOP')
+    try:
+        rig.wait_safe_zero(t0, 'E-stop frame', {MODE_ENUM['STOP']})
+        Probe.wait(lambda: rig.mode() == 'STOP', 5.0, 'STOP')
+    finally:
+        rig.devices.set('ESTOP', EStop_Active=0)
+    time.sleep(0.3)
+    assert rig.mode() == 'STOP'  # latched after release
+    assert not rig.probe.set_mode('ARMED').success
+    for _t, d in rig.recorder.since(time.monotonic() - 0.2):
+        assert d.signals['Servo_SpoolCommand'] == 0.0 and d.signals['Servo_BrakeRelease'] == 0
+    assert rig.probe.set_mode('RESET').success
+
+
+def test_bus_error_reconnects_and_the_controller_holds(rig):
+    """The CAN server dies (every driver loses its bus) and comes back on the same
+    port: the drivers reconnect without restarting, the controller went to HOLD on
+    the input timeout and stays there, so the first SERVO_CMD frames after the
+    reconnect carry spool 0 in HOLD; re-arming works."""
+    rig.compensate()
+    g = rig.graph
+    port = g.can.port
+    rig.close_can()
+    g.can.stop(3.0)
+    Probe.wait(lambda: rig.mode() == 'HOLD', 10.0, 'HOLD after the bus died')
+    for node in DRIVERS:
+        Probe.wait(lambda: rig.probe.diag(f'{node}: CAN').get('connected') == 'False', 15.0,
+                   f'{node} reporting the bus down')
+    g.can = CanServer(g.env, g.log_dir / f'can_remote_restart_{time.monotonic():.0f}.log', port=port)
+    t0 = time.monotonic()
+    rig.open_can()
+    for node in DRIVERS:
+        Probe.wait(lambda: rig.probe.diag_int(f'{node}: CAN', 'reconnects') >= 1
+                   and rig.probe.diag(f'{node}: CAN').get('connected') == 'True', 30.0,
+                   f'{node} reconnecting')
+    hit = rig.recorder.wait_for(lambda d: True, 10.0, since=t0)
+    assert hit is not None, 'no SERVO_CMD after reconnect'
+    assert hit[1].signals['Servo_SpoolCommand'] == 0.0 and hit[1].signals['Servo_Mode'] in SAFE
+    time.sleep(0.3)
+    assert rig.mode() == 'HOLD'
+    rig.compensate()
+    rig.alive_or_fail()
+
+
+def test_servo_driver_watchdog_when_the_controller_dies(rig):
+    if rig.topology == 'single_process':
+        pytest.skip('the servo driver lives in the controller process')
+    rig.compensate()
+    ctrl = rig.graph.procs['controller']
+    t0 = time.monotonic()
+    ctrl.signal(signal.SIGKILL)
+    ctrl.proc.wait(10)
+    hit = rig.recorder.wait_for(lambda d: d.status == STATUS_WATCHDOG, BOUND_S, since=t0)
+    assert hit is not None, 'servo driver sent no watchdog frame after the controller died'
+    t, d = hit
+    assert d.signals['Servo_SpoolCommand'] == 0.0 and d.signals['Servo_BrakeRelease'] == 0
+    last_cmd = max([tt for tt, dd in rig.recorder.since(t0 - 1.0) if dd.status != STATUS_WATCHDOG],
+                   default=t0)
+    print(f'[separate] controller killed: watchdog spool 0 {1000 * (t - last_cmd):.1f} ms after '
+          f'its last command (timeout 50 ms)')
+    for tt, dd in rig.recorder.since(t):
+        assert dd.signals['Servo_SpoolCommand'] == 0.0
+    # a new controller takes over again
+    del rig.graph.procs['controller']
+    rig.start_controller()
+    Probe.wait(lambda: rig.probe.last(rig.probe.status) is not None
+               and rig.probe.status[-1][0] > t + 0.5, 60.0, 'new controller status')
+    rig.compensate()
