@@ -5,29 +5,30 @@ controller:
   ros__parameters:
     # --- PID of eq. (15), parallel form u = kp*e + ki*int(e) + kd*de/dt, e in m/s.
     # Default gains: see "Default gains" at the end of this file.
-    kp: 1.0
-    ki: 20.0
-    kd: 0.0
+    kp: 0.5
+    ki: 30.0
+    kd: 0.25
     antiwindup: back_calculation
     tracking_time_constant_s: 0.05
     i_clamp_min: -1.0
     i_clamp_max: 1.0
     error_deadband_mps: 0.0
     derivative_on: measurement
-    derivative_filter_tc_s: 0.02
+    derivative_filter_tc_s: 0.04
     # --- output: normalised spool command, +1 = full opening hoisting
     output_limit: 1.0
     max_output_step: 0.05          # per control period (0.05 at 200 Hz = full scale in 0.1 s)
     # --- setpoint: relative velocity payload - deck, lowering < 0 (paper Table 1: 0.3 m/s)
     setpoint_mps: -0.3
     setpoint_ramp_mps2: 0.15
+    setpoint_filter_tc_s: 0.3      # rounds the ramp corners so they do not ring the rope mode
     # --- feedforward of the crane tip vertical velocity (MRU heave rate + lever arm x rates)
     feedforward_enabled: false
     feedforward_gain: 1.0
     feedforward_filter_tc_s: 0.0
     ff_lever_arm_x_m: 0.0
     ff_lever_arm_y_m: 0.0
-    rope_speed_gain_mps: 1.0       # K: rope speed at full spool opening
+    rope_speed_gain_mps: 2.6       # K: rope speed at full spool opening (small-signal gain of the plant, see below)
     open_loop: false               # true = the uncompensated baseline (demo --no-compensation)
     # --- ROS shell
     loop_rate_hz: 200.0
@@ -41,3 +42,25 @@ controller:
     load_pressure_max_pa: 35000000.0
     supply_pressure_max_pa: 35000000.0
     diagnostics_period_s: 1.0
+
+# Default gains (kp 0.5, ki 30, kd 0.25, derivative filter 0.04 s, on the measurement):
+# chosen on the plant core (hcs_plant_sim, config/plant.yaml) by batch sweeps of
+# HeaveControlLaw on paper_case1/2. What limits them is the payload's axial mode on
+# the elastic rope, sqrt(EA / (L m)): 13.3 rad/s at 20 m, 7 rad/s at 75 m (the paper
+# cases lower from 20 m to ~73 m), 2-4 % damped. Small-signal plant gain spool ->
+# relative velocity K = 2.6 m/s (measured: flat 0.5-7 rad/s, x10 peak at the rope mode).
+#   - kd (acceleration feedback) damps that mode: closed loop s^3 + (2 z w0 + K w0^2 kd) s^2
+#     + w0^2 (1 + K kp) s + K w0^2 ki needs ki < w0^2 kd (1 + K kp) (Routh), so the long
+#     rope (small w0) sets the lower bound of kd; the sampling (200 Hz) and the derivative
+#     filter set its upper bound at the short rope (limit cycle at kd > 0.3 with 20 m).
+#     kd 0.25 sits in the middle: stable from 20 m to 75 m with kd +-0.05.
+#   - ki 30: the disturbance rejection at the wave frequency (|S| ~ w / (K ki)); ki 40
+#     gains 0.4 % of compensation ratio but has no kd margin left at 75 m.
+#   - kp 0.5: kp >= 2 destabilises the 20 m rope with this kd.
+# Measured with these gains (60 s, scripts/bench/control.py for the full table):
+# paper_case1 compensation ratio 0.984, paper_case2 0.988; setpoint step overshoot
+# 0.8 % / 0.1 %, steady-state error 0.11 % / 0.05 % (test_law_closed_loop.py).
+# Feedforward of the crane tip is off by default: the supply vessel heaves coherently
+# with the crane vessel in these scenarios, so cancelling the tip alone leaves the
+# feedback a larger disturbance (ratio 0.981 / 0.973 with it); with a fixed target it
+# helps (0.984 -> 0.997 in paper_case1 with the target vessel's motion set to 0).

@@ -2,7 +2,7 @@
 
 Per control period, for N independent loops at once (arrays of shape (N,)):
 
-  r       = ramp(setpoint_mps)                      setpoint.py, desired relative velocity
+  r       = ramp(setpoint_mps)                      setpoint.py: rate limit + corner rounding
   y       = relative_velocity_mps                   payload_vz - target_deck_vz (sensor)
   e       = r - y                                   CONTRACTS.md: positive process gain
   u_ff    = -gain * vz_tip / K                      feedforward.py (eq. 4-5, MRU rates)
@@ -65,7 +65,8 @@ class HeaveControlLaw:
                        tracking_time_constant_s=s['tracking_time_constant_s'],
                        error_deadband=s['error_deadband_mps'], derivative_on=s['derivative_on'],
                        derivative_filter_tc_s=s['derivative_filter_tc_s'])
-        self.ramp = SetpointRamp(s['setpoint_mps'], s['setpoint_ramp_mps2'], self.n)
+        self.ramp = SetpointRamp(s['setpoint_mps'], s['setpoint_ramp_mps2'], self.n,
+                                 s['setpoint_filter_tc_s'])
         self.ff = Feedforward(s['rope_speed_gain_mps'], s['ff_lever_arm_x_m'], s['ff_lever_arm_y_m'],
                               s['feedforward_gain'], s['feedforward_filter_tc_s'])
         self.feedforward_enabled = bool(s['feedforward_enabled'])

@@ -2,8 +2,12 @@
 
 The setpoint is the payload's vertical velocity relative to the target deck
 (CONTRACTS.md: lowering at 0.3 m/s is -0.3). It moves from its start value towards
-the target at no more than `ramp_mps2` (a first-order rate limit, no overshoot), so a
-change of the lowering speed never asks the winch for a velocity step.
+the target at no more than `ramp_mps2` (a rate limit, no overshoot), so a change of the
+lowering speed never asks the winch for a velocity step. An optional first-order filter
+(`filter_tc_s`) after the rate limit rounds the ramp's corners: the acceleration of the
+setpoint then changes continuously instead of jumping by `ramp_mps2`, which would
+excite the rope's axial mode (the payload on the elastic rope rings at
+sqrt(EA / (L m)), ~13 rad/s at 20 m and 30 t, with only a few % damping).
 """
 from __future__ import annotations
 
@@ -15,8 +19,11 @@ import numpy as np
 class SetpointRamp:
     """Rate-limited setpoint for N parallel loops (arrays of shape (N,))."""
 
-    def __init__(self, target_mps: float, ramp_mps2: float, n: int = 1):
+    def __init__(self, target_mps: float, ramp_mps2: float, n: int = 1, filter_tc_s: float = 0.0):
         self.n = int(n)
+        if not (filter_tc_s >= 0.0) or not math.isfinite(filter_tc_s):
+            raise ValueError(f'setpoint_filter_tc_s must be finite and >= 0, got {filter_tc_s}')
+        self.filter_tc_s = float(filter_tc_s)
         self.set_ramp(ramp_mps2)
         self.set_target(target_mps)
         self.reset(0.0)
@@ -34,13 +41,19 @@ class SetpointRamp:
         self.ramp_mps2 = r
 
     def reset(self, value_mps=0.0) -> None:
-        self.value = np.broadcast_to(np.asarray(value_mps, dtype=float), (self.n,)).copy()
+        self.limited = np.broadcast_to(np.asarray(value_mps, dtype=float), (self.n,)).copy()
+        self.value = self.limited.copy()
 
     def step(self, dt_s: float) -> np.ndarray:
-        max_change = self.ramp_mps2 * float(dt_s)
-        self.value = self.value + np.clip(self.target_mps - self.value, -max_change, max_change)
+        dt = float(dt_s)
+        max_change = self.ramp_mps2 * dt
+        self.limited = self.limited + np.clip(self.target_mps - self.limited, -max_change, max_change)
+        if self.filter_tc_s > 0.0:
+            self.value = self.value + dt / (self.filter_tc_s + dt) * (self.limited - self.value)
+        else:
+            self.value = self.limited.copy()
         return self.value
 
     @property
     def settled(self) -> bool:
-        return bool(np.all(self.value == self.target_mps))
+        return bool(np.all(np.abs(self.value - self.target_mps) <= 1e-9))

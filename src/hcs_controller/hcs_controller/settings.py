@@ -62,6 +62,9 @@ SETTINGS: tuple[Setting, ...] = (
             dynamic=True),
     Setting('setpoint_ramp_mps2', 'double', 'setpoint rate limit [m/s^2]', 0.0, 100.0, dynamic=True,
             min_exclusive=True),
+    Setting('setpoint_filter_tc_s', 'double',
+            'first-order filter after the setpoint rate limit (rounds the ramp corners); 0 = none [s]',
+            0.0, 10.0),
     # --- feedforward of the crane tip vertical velocity (MRU)
     Setting('feedforward_enabled', 'bool', 'add u_ff = -gain * vz_tip / K (feedforward.py)', dynamic=True),
     Setting('feedforward_gain', 'double', 'share of the crane-tip velocity fed forward', 0.0, 2.0,

@@ -110,14 +110,14 @@ def test_modes_hold_is_immediate_armed_ramps_down():
 
 def test_open_loop_pays_out_at_the_setpoint_speed():
     law = HeaveControlLaw({'open_loop': True, 'rope_speed_gain_mps': 0.75})
-    for _ in range(int(5 / DT)):
+    for _ in range(int(10 / DT)):
         u = law.step(sensors(0.123), DT, 'COMPENSATING')
     assert u[0] == pytest.approx(-0.3 / 0.75)
     assert law.step(sensors(0.0), DT, 'ARMED')[0] > u[0]  # ramps back towards 0
 
 
 def test_setpoint_ramp():
-    ramp = SetpointRamp(-0.3, 0.15, n=1)
+    ramp = SetpointRamp(-0.3, 0.15, n=1)  # no corner filter
     vals = [ramp.step(0.1)[0] for _ in range(30)]
     assert vals[0] == pytest.approx(-0.015)
     assert vals[19] == pytest.approx(-0.3) and vals[-1] == -0.3
@@ -127,6 +127,12 @@ def test_setpoint_ramp():
     law = HeaveControlLaw()
     with pytest.raises(ValueError):
         law.set_setpoint(math.inf)
+    # the corner filter: first-order after the rate limit, continuous acceleration
+    smooth = SetpointRamp(-0.3, 0.15, n=1, filter_tc_s=0.3)
+    v = np.array([smooth.step(0.005)[0] for _ in range(2000)])
+    acc = np.diff(v) / 0.005
+    assert np.abs(np.diff(acc)).max() < 0.15 * 0.005 / 0.3 + 1e-9  # no jump of the acceleration
+    assert v[-1] == pytest.approx(-0.3, abs=1e-6) and v.min() >= -0.3 - 1e-12
 
 
 def test_feedforward_tip_velocity_and_sign():

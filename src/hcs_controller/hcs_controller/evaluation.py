@@ -1,0 +1,113 @@
+"""Control-quality evaluation of HeaveControlLaw on the plant core (ROS-free).
+
+Used by the closed-loop tests and scripts/bench/control.py; every figure comes from
+hcs_common.metrics (the one definition of each):
+
+  compensation_ratio   metrics.compensation_ratio over metrics.compensating_window
+                       (compensating, after the settling time)
+  rms_tracking_error   metrics.rms_tracking_error(relative velocity, setpoint), same window
+  overshoot            metrics.overshoot_fraction of the setpoint step response, from 0 to
+                       the scenario setpoint, over the step transient: from the start of
+                       compensation (where the setpoint ramp starts) to SETTLING_TIME_S
+                       after the ramp has reached the setpoint. The sea keeps moving the
+                       payload during the step, so the step response is isolated by
+                       superposition: the same run (same sea realisation, same seed) with
+                       setpoint 0 is subtracted from the run with the setpoint step. What
+                       remains is the response to the setpoint alone (the plant is close to
+                       linear around the operating point; the residual of the waves is what
+                       the compensation ratio scores). The window is bounded because the
+                       setpoint-0 run keeps reversing the winch at every wave, and the
+                       valve/friction nonlinearity at those reversals (absent while paying
+                       out) would otherwise show up as "overshoot" long after the step.
+  overshoot_raw        the same on the raw relative velocity (waves included) from the
+                       start of compensation: the step response plus the wave residual.
+  steady_state_error   metrics.steady_state_error of the raw relative velocity (last 20 %).
+  settling_time_s      metrics.settling_time_s (2 % band) of the isolated step response.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from hcs_common import metrics as M
+
+from .law import HeaveControlLaw
+
+
+def law_settings_for(scenario, **overrides) -> dict:
+    """Law settings of config/controller.yaml with the scenario's setpoint and ramp."""
+    s = {'setpoint_mps': float(scenario.setpoint_mps),
+         'setpoint_ramp_mps2': float(scenario.setpoint_ramp_mps2)}
+    s.update(overrides)
+    return s
+
+
+def _gains_array(gains, law: HeaveControlLaw) -> np.ndarray:
+    if gains is None:
+        return np.array([[float(g) for g in law.gains]])
+    g = np.atleast_2d(np.asarray(gains, dtype=float))
+    if g.shape[1] != 3:
+        raise ValueError('gains must be (kp, ki, kd) or an (N, 3) array')
+    return g
+
+
+def run(scenario, settings: dict | None = None, gains=None, duration_s=None, seed=0,
+        control_dt_s: float = 0.005, setpoint_mps: float | None = None):
+    """Closed loop of HeaveControlLaw on N plants (one per row of gains)."""
+    from hcs_plant_sim.closed_loop import run_closed_loop
+    s = law_settings_for(scenario, **(settings or {}))
+    if setpoint_mps is not None:
+        s['setpoint_mps'] = float(setpoint_mps)
+    probe = HeaveControlLaw(s)
+    g = _gains_array(gains, probe)
+    law = HeaveControlLaw(s, n=len(g))
+    law.set_gains(g[:, 0], g[:, 1], g[:, 2])
+    return run_closed_loop(scenario, law, n=len(g), duration_s=duration_s,
+                           control_dt_s=control_dt_s, seed=seed)
+
+
+def figures(result, scenario, reference=None) -> dict:
+    """The figures of one closed-loop result (arrays over the N plants)."""
+    comp = result.compensating[0]
+    t = result.t_s
+    rel = result.relative_velocity_mps
+    sp = result.setpoint_mps
+    win = M.compensating_window(t, comp)
+    out = {}
+    if win.any():
+        out['compensation_ratio'] = M.compensation_ratio(
+            rel[:, win], sp[:, win], result.crane_tip_vz_mps[:, win], result.target_deck_vz_mps[:, win])
+        out['rms_tracking_error_mps'] = M.rms_tracking_error(rel[:, win], sp[:, win])
+        out['max_abs_error_mps'] = M.max_abs_error(rel[:, win], sp[:, win])
+    else:
+        nan = np.full(rel.shape[0], np.nan)
+        out.update(compensation_ratio=nan, rms_tracking_error_mps=nan, max_abs_error_mps=nan)
+    if comp.any():
+        t_on = t[comp][0]
+        after = t >= t_on
+        final = float(scenario.setpoint_mps)
+        out['overshoot_raw'] = M.overshoot_fraction(rel[:, after], 0.0, final)
+        out['steady_state_error'] = M.steady_state_error(rel[:, after], final)
+        if reference is not None:
+            t_end = t_on + abs(final) / float(scenario.setpoint_ramp_mps2) + M.SETTLING_TIME_S
+            trans = after & (t <= t_end)
+            step = rel[:, trans] - reference.relative_velocity_mps[:, trans]
+            out['overshoot'] = M.overshoot_fraction(step, 0.0, final)
+            out['settling_time_s'] = np.atleast_1d(
+                M.settling_time_s(t[trans], step, final, band=0.02, t_step_s=t_on))
+    out['max_abs_output'] = np.max(np.abs(result.output), axis=-1)
+    out['max_output_step'] = np.max(np.abs(np.diff(result.output, axis=-1)), axis=-1)
+    return out
+
+
+def evaluate(scenario, settings: dict | None = None, gains=None, duration_s=None, seed=0,
+             step_response: bool = True) -> dict:
+    """figures() of a run, with the superposed setpoint-0 reference run when asked."""
+    res = run(scenario, settings, gains, duration_s, seed)
+    ref = run(scenario, settings, gains, duration_s, seed, setpoint_mps=0.0) if step_response else None
+    return figures(res, scenario, ref)
+
+
+def with_duration(scenario, duration_s: float):
+    return dataclasses.replace(scenario, duration_s=float(duration_s))

@@ -1,0 +1,27 @@
+"""Closed-loop step of the setpoint on the plant core with the configured default gains
+(config/controller.yaml): overshoot < 2 %, steady-state error < 1 % (paper section 4.3)
+in paper_case1 and paper_case2. Figures from hcs_common.metrics via evaluation.py."""
+import numpy as np
+import pytest
+
+pytest.importorskip('hcs_plant_sim.closed_loop')
+
+from hcs_controller.evaluation import evaluate  # noqa: E402
+from hcs_controller.settings import settings_from_yaml  # noqa: E402
+from hcs_plant_sim.scenario import load_scenario  # noqa: E402
+
+DURATION_S = 60.0
+
+
+@pytest.mark.parametrize('name', ['paper_case1', 'paper_case2'])
+def test_setpoint_step_with_default_gains(name):
+    sc = load_scenario(name)
+    cfg = settings_from_yaml()
+    f = evaluate(sc, {'feedforward_enabled': False}, duration_s=DURATION_S)
+    print(name, {k: np.round(v, 5).tolist() for k, v in f.items()})
+    assert f['overshoot'][0] < 0.02
+    assert f['steady_state_error'][0] < 0.01
+    assert f['compensation_ratio'][0] >= 0.95  # issue 4 target for the PID alone
+    assert f['settling_time_s'][0] < 10.0
+    assert f['max_abs_output'][0] <= cfg['output_limit']
+    assert f['max_output_step'][0] <= cfg['max_output_step'] + 1e-12
