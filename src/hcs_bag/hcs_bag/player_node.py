@@ -112,7 +112,7 @@ class Player(Node):
         while rclpy.ok() and time.monotonic() < t_end:
             rclpy.spin_once(self, timeout_sec=0.02)
         rate = p['rate']
-        clock_step = int(1e9 / p['clock_rate_hz'] * rate)   # wall ns between clock messages
+        clock_step = int(1e9 / p['clock_rate_hz'])   # wall ns between clock messages
         while rclpy.ok():
             start = time.monotonic_ns()
             next_clock = start

@@ -85,6 +85,12 @@ def synthetic_messages(duration_s=40.0, rate_hz=50.0, disturbance_amp=0.8, resid
             yield '/hcs/tuner/report', 'hcs_msgs/msg/TuningReport', serialize_message(tu), t_ns + 4000
 
 
+def dds_aligned(data: bytes) -> bytes:
+    """CDR bytes as DDS delivers them (Fast DDS pads the payload to a multiple of 4),
+    i.e. as a recording holds them; rclpy's serialize_message does not pad."""
+    return data + b'\0' * (-len(data) % 4)
+
+
 def synthetic_run(path: str, **kw) -> dict:
     """Write the synthetic run to `path`; returns {topic: count}."""
     counts: dict[str, int] = {}
@@ -92,7 +98,7 @@ def synthetic_run(path: str, **kw) -> dict:
     for topic, typ, data, t_ns in synthetic_messages(**kw):
         if topic not in w.topics:
             w.add_topic(TopicInfo.from_installed(topic, typ, qos_yaml([Qos()])))
-        w.write(topic, data, t_ns + 100_000, t_ns)
+        w.write(topic, dds_aligned(data), t_ns + 100_000, t_ns)
         counts[topic] = counts.get(topic, 0) + 1
     w.close()
     return counts

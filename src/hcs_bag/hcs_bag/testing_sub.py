@@ -3,7 +3,7 @@
     python -m hcs_bag.testing_sub --topic /a:std_msgs/msg/String --topic /b:... \
         --expect 600 --out got.pickle [--timeout 60]
 
-Writes a pickle {topic: [(receive_wall_ns, bytes), ...]} when ``--expect`` messages in
+Writes a pickle {topic: [(receive_wall_ns, bytes), ...]} (DDS reception time) when ``--expect`` messages in
 total arrived, on SIGINT/SIGTERM, or at the timeout.
 """
 from __future__ import annotations
@@ -22,6 +22,8 @@ def main(argv=None) -> int:
     ap.add_argument('--timeout', type=float, default=120.0)
     ap.add_argument('--out', required=True)
     ap.add_argument('--best-effort', action='store_true')
+    ap.add_argument('--idle-exit', type=float, default=0.0,
+                    help='stop this long after the last message (once one arrived)')
     args = ap.parse_args(argv)
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -33,15 +35,18 @@ def main(argv=None) -> int:
     node = Node('testing_sub')
     got: dict[str, list] = {}
     total = [0]
+    last = [0.0]
     qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.BEST_EFFORT if args.best_effort
                      else ReliabilityPolicy.RELIABLE)
     for spec in args.topic:
         topic, typ = spec.split(':', 1)
         got[topic] = []
 
-        def cb(data, _l=got[topic]):
-            _l.append((time.time_ns(), data))
+        def cb(data, info, _l=got[topic]):
+            # the middleware's reception time: no executor jitter of this process
+            _l.append((info.get('received_timestamp') or time.time_ns(), data))
             total[0] += 1
+            last[0] = time.monotonic()
         node.create_subscription(get_message(typ), topic, cb, qos, raw=True)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
@@ -50,6 +55,8 @@ def main(argv=None) -> int:
         while rclpy.ok() and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.05)
             if args.expect and total[0] >= args.expect:
+                break
+            if args.idle_exit and total[0] and time.monotonic() - last[0] > args.idle_exit:
                 break
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

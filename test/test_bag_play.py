@@ -1,0 +1,100 @@
+"""Player against a real subscriber process: byte-identical messages in order, recorded
+timing (error figures printed; the p99 bound is measured by ./scripts/bench.sh record),
+rate factor, /clock, topics of uninstalled types skipped with a warning listing them."""
+import pickle
+
+import numpy as np
+import pytest
+
+from hcs_common.graph import Graph, wait_for
+
+from hcs_bag.bag_reader import Bag
+from hcs_bag.bag_writer import BagWriter
+from hcs_bag.qos import Qos, qos_yaml
+from hcs_bag.schema import TopicInfo
+from hcs_bag.testing import dds_aligned, synthetic_run
+
+pytestmark = pytest.mark.graph
+TIMEOUT = 90.0
+
+
+def _play_into_subscriber(tmp_path, bag, topics, expect, idle_exit=0.0, **params):
+    out = tmp_path / 'got.pickle'
+    with Graph(tmp_path / 'logs') as g:
+        g.start_python('sub', ['-m', 'hcs_bag.testing_sub', '--expect', str(expect),
+                               '--idle-exit', str(idle_exit),
+                               '--timeout', str(TIMEOUT), '--out', str(out)]
+                             + [a for t in topics for a in ('--topic', t)])
+        base = {'input': str(bag), 'wait_for_subscribers_s': 30.0}
+        base.update(params)
+        player = g.start('hcs_bag', 'player', 'player.yaml', base)
+        wait_for(lambda: out.exists(), TIMEOUT + 30, what='subscriber to get everything')
+        wait_for(lambda: not player.alive(), 30, what='player to finish')
+        log = player.log_text()
+        assert player.proc.returncode == 0, log[-3000:]
+        assert 'Traceback' not in log
+    return pickle.loads(out.read_bytes()), log
+
+
+def timing_errors_ms(recorded, got, rate=1.0):
+    """|recv offset - recorded offset / rate| per message, against the first message."""
+    rec = sorted((m.log_time_ns, m.topic, i) for i, m in enumerate(recorded))
+    # k-th message of a topic in the bag <-> k-th received on that topic
+    per_topic_recv = {t: [ns for ns, _ in v] for t, v in got.items()}
+    seen = {}
+    pairs = []
+    for log_ns, topic, _ in rec:
+        k = seen.get(topic, 0)
+        seen[topic] = k + 1
+        pairs.append((log_ns, per_topic_recv[topic][k]))
+    log = np.array([p[0] for p in pairs], dtype=float)
+    recv = np.array([p[1] for p in pairs], dtype=float)
+    err = (recv - recv[0]) - (log - log[0]) / rate
+    err -= np.median(err)   # a constant latency is not a timing error
+    return np.abs(err) / 1e6
+
+
+def test_playback_byte_identical_in_order_at_recorded_timing(tmp_path):
+    bag = tmp_path / 'run.mcap'
+    counts = synthetic_run(str(bag), duration_s=4.0, rate_hz=50.0)
+    recorded = list(Bag(str(bag)).messages())
+    types = Bag(str(bag))
+    list(types.messages())
+    topics = [f'{t}:{typ}' for t, typ in types.topic_types().items()]
+    got, _ = _play_into_subscriber(tmp_path, bag, topics, sum(counts.values()))
+    for topic in counts:
+        sent = [m.data for m in recorded if m.topic == topic]
+        assert [d for _, d in got[topic]] == sent, topic   # bytes identical, same order
+    err = timing_errors_ms(recorded, got)
+    print(f'playback timing error: p50 {np.percentile(err, 50):.3f} ms, '
+          f'p99 {np.percentile(err, 99):.3f} ms, max {err.max():.3f} ms over {len(err)} messages')
+
+
+def test_rate_clock_and_unknown_types(tmp_path):
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    bag = tmp_path / 'mixed.mcap'
+    w = BagWriter(str(bag), clock=lambda: 0)
+    w.add_topic(TopicInfo.from_installed('/chat', 'std_msgs/msg/String', qos_yaml([Qos()])))
+    w.add_topic(TopicInfo(topic='/fake', type='fake_msgs/msg/Thing', schema='int32 x\n',
+                          qos_yaml=qos_yaml([Qos()])))
+    t0 = 1_700_000_000 * 10**9
+    for k in range(100):   # 2 s of data at 50 Hz
+        w.write('/chat', dds_aligned(serialize_message(String(data=str(k)))), t0 + k * 20_000_000)
+        w.write('/fake', b'\x00\x01\x00\x00\x07\x00\x00\x00', t0 + k * 20_000_000)
+    w.close()
+    got, log = _play_into_subscriber(
+        tmp_path, bag, ['/chat:std_msgs/msg/String', '/clock:rosgraph_msgs/msg/Clock'], 0,
+        idle_exit=2.0, rate=2.0, clock=True, start_delay_s=0.5)
+    assert 'fake_msgs/msg/Thing (/fake)' in log and 'not installed' in log
+    assert [d for _, d in got['/chat']] == [dds_aligned(serialize_message(String(data=str(k))))
+                                           for k in range(100)]
+    recv = [ns for ns, _ in got['/chat']]
+    span = (recv[-1] - recv[0]) / 1e9
+    assert span < 0.75 * 1.98, f'rate 2 should play 1.98 s of data in ~1 s, took {span:.2f} s'
+    from rclpy.serialization import deserialize_message
+    from rosgraph_msgs.msg import Clock
+    clock = [deserialize_message(d, Clock).clock for _, d in got['/clock']]
+    ns = [c.sec * 10**9 + c.nanosec for c in clock]
+    assert len(ns) > 20 and ns == sorted(ns)
+    assert t0 <= ns[0] and ns[-1] <= t0 + 2 * 10**9
