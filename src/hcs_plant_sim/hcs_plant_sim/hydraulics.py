@@ -97,13 +97,13 @@ def orifice_flow(x, p_f, p_s, k_v, p_bv, p_lam):
     """Valve load flow Q_f [m^3/s] and K_c = -dQ_f/dp_f >= 0 (module docstring)."""
     # hoist (x >= 0): dp = p_s - p_f ; pay out: dp = p_s + p_f - p_bv
     dp = np.maximum(np.where(x >= 0.0, p_s - p_f, p_s + p_f - p_bv), 0.0)
-    # sqrt law above p_lam; below: linear sqrt(p_lam) * dp / p_lam (same value at p_lam)
+    # sqrt law above p_lam; below it linear with the same value at p_lam:
+    # root = dp / sqrt(max(dp, p_lam)) is both
     sq = np.sqrt(np.maximum(dp, p_lam))
-    lam = dp < p_lam
-    root = np.where(lam, dp * (1.0 / math.sqrt(p_lam)), sq)
-    droot = np.where(lam, 1.0 / math.sqrt(p_lam), 0.5 / sq)
-    q = k_v * x * root
-    kc = k_v * np.abs(x) * droot          # >= 0: the flow falls towards stall
+    kx = k_v * x
+    q = kx * dp / sq
+    # d root / d dp = 0.5 / sqrt(dp) above p_lam, 1 / sqrt(p_lam) below
+    kc = np.abs(kx) * np.where(dp < p_lam, 1.0, 0.5) / sq   # >= 0: flow falls towards stall
     return q, kc
 
 

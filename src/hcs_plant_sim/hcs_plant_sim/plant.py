@@ -132,6 +132,7 @@ class BatchPlant:
             if len(self.seeds) != self.n:
                 raise ValueError(f'seed: expected {self.n} seeds, got {len(self.seeds)}')
         self.max_step_s = float(max_step_s)
+        self.scalar_path = True           # N = 1: plain-float step (same maths)
         self.losses = True
         self._zoh = {}
         self._setup()
@@ -188,6 +189,8 @@ class BatchPlant:
         ix = ps.index
         self._i_tip = (ix['tip_x'], ix['tip_y'], ix['tip_z'])
         self._tip_rows = list(self._i_tip)
+        assert self._i_tip == (0, 1, 2)
+        self._shared = self.points._shared
 
     def _valve(self, h):
         z = self._zoh.get(h)
@@ -210,7 +213,8 @@ class BatchPlant:
     def reset(self):
         n = self.n
         self.t_s = 0.0
-        pos, vel = self.points.evaluate(0.0, (0, 1))
+        self._kin = self.points.evaluate_pv(0.0)
+        pos, vel = self._kin
         it = self._i_tip
         ax, ay, az = (np.broadcast_to(pos[:, i], (n,)).copy() for i in it)
         vax, vay, vaz = (np.broadcast_to(vel[:, i], (n,)).copy() for i in it)
@@ -227,6 +231,7 @@ class BatchPlant:
         self.vg = np.full(n, hyd.accumulator_gas_volume(p_init, self.v0, self.p0, self.n_poly))
         self.ps = np.full(n, p_init)
         self.brake = np.ones(n, dtype=bool)
+        self._owned = False
         self.brake_slipping = np.zeros(n, dtype=bool)
         self.tension = np.full(n, self.m * self.g)
         self._cache_t = None
@@ -252,6 +257,8 @@ class BatchPlant:
                 self.t_s = float(v)
             else:
                 setattr(self, k, np.array(v, dtype=bool if k == 'brake' else float))
+        self._owned = False
+        self._kin = self.points.evaluate_pv(self.t_s)
         self._cache_t = None
 
     # ------------------------------------------------------------------ step
@@ -264,22 +271,151 @@ class BatchPlant:
         k = max(1, int(math.ceil(duration_s / self.max_step_s - 1e-9)))
         h = duration_s / k
         zoh = self._valve(h)
-        for _ in range(k):
-            self._substep(cmd, h, zoh)
+        if self.n == 1 and self.scalar_path:
+            c = float(cmd[0])
+            if not self._owned:
+                for name in ('P', 'V', 'L', 'u', 'p', 'xs', 'vs', 'vg', 'ps'):
+                    setattr(self, name, np.array(getattr(self, name), dtype=float))
+                self._owned = True
+            for _ in range(k):
+                self._substep_scalar(c, h, zoh)
+        else:
+            self._owned = False
+            for _ in range(k):
+                self._substep(cmd, h, zoh)
         self._cache_t = None
+
+    def _substep_scalar(self, cmd, h, zoh):
+        """The same step as `_substep` for N = 1 in plain floats (math): ~10x faster.
+
+        test_batch_truth checks it against the array path to rounding."""
+        a = 0.5 * h
+        m, g = self.m, self.g
+        sqrt = math.sqrt
+        kin1 = self.points.evaluate_pv(self.t_s + h)
+        k0, k1 = self._kin, kin1
+        ax = 0.5 * (float(k0[0, 0, 0]) + float(k1[0, 0, 0]))
+        ay = 0.5 * (float(k0[0, 0, 1]) + float(k1[0, 0, 1]))
+        az = 0.5 * (float(k0[0, 0, 2]) + float(k1[0, 0, 2]))
+        vax = 0.5 * (float(k0[1, 0, 0]) + float(k1[1, 0, 0]))
+        vay = 0.5 * (float(k0[1, 0, 1]) + float(k1[1, 0, 1]))
+        vaz = 0.5 * (float(k0[1, 0, 2]) + float(k1[1, 0, 2]))
+        P, V = self.P, self.V
+        px, py, pz = float(P[0, 0]), float(P[1, 0]), float(P[2, 0])
+        vx, vy, vz = float(V[0, 0]), float(V[1, 0]), float(V[2, 0])
+        dx, dy, dz = px - ax, py - ay, pz - az
+        d = sqrt(dx * dx + dy * dy + dz * dz)
+        ex, ey, ez = dx / d, dy / d, dz / d
+        L, u, p = float(self.L[0]), float(self.u[0]), float(self.p[0])
+        ps = float(self.ps[0])
+        ve = ex * vx + ey * vy + ez * vz
+        vae = ex * vax + ey * vay + ez * vaz
+        k = self.ea / L
+        c = self.eta * k
+        t_raw = k * (d - L) + c * (ve - vae - u)
+        if t_raw > 0.0:
+            T = t_raw
+        else:
+            T = k = c = 0.0
+        f_s, f_d = self.f_s, self.f_d
+        c_r, c_h = self.c_r, self.c_h
+        i_m = 1.0 / self.m_w
+        slip = False
+        if self.brake[0]:
+            if abs(T - c_r * p) <= self.brake_cap:
+                u = 0.0
+                i_m = 0.0
+            else:
+                slip = True
+                f_s += self.brake_cap
+                f_d += self.brake_cap
+        self.brake_slipping = np.array([slip])
+        if not f_s:
+            ff = dff = 0.0
+        else:
+            au = abs(u)
+            v_s, v_d = self.v_s, self.v_d
+            r1 = min(au / v_s, 1.0)
+            r2 = min(max((au - v_s) / (v_d - v_s), 0.0), 1.0)
+            mag = f_s * r1 * r1 * (3.0 - 2.0 * r1) + (f_d - f_s) * r2 * r2 * (3.0 - 2.0 * r2)
+            dmag = (6.0 / v_s) * f_s * r1 * (1.0 - r1) + (6.0 / (v_d - v_s)) * (f_d - f_s) * r2 * (1.0 - r2)
+            ff = -math.copysign(mag, u) if u != 0.0 else 0.0
+            dff = -dmag
+        xs, vs = float(self.xs[0]), float(self.vs[0])
+        xn, vn = zoh.step(xs, vs, cmd)
+        xm = 0.5 * (xs + xn)
+        # orifice law (hydraulics.orifice_flow)
+        dpv = ps - p if xm >= 0.0 else ps + p - self.p_bv
+        if dpv < 0.0:
+            dpv = 0.0
+        p_lam = self.p_lam
+        sq = sqrt(dpv if dpv > p_lam else p_lam)
+        kx = self.k_v * xm
+        q = kx * dpv / sq
+        kc = abs(kx) * (1.0 if dpv < p_lam else 0.5) / sq
+        r_u = (h * i_m) * (T - c_r * p - self.b_r * u + ff)
+        r_p = (h / c_h) * (q + c_r * u - self.c_s * p)
+        r_l = h * u
+        tm = T / m
+        r_pe = h * ve
+        r_ve = -h * (tm + g * ez)
+        d_p = 1.0 + (a / c_h) * (kc + self.c_s)
+        e_u = 1.0 + a * (self.b_r - dff) * i_m + (a * a * c_r * c_r / c_h) * i_m / d_p
+        r_uu = r_u - (a * c_r) * r_p * i_m / d_p
+        mu = a * (1.0 / m + i_m / e_u)
+        gk = a * k + c
+        r_sig = r_pe - r_l
+        nu = (r_ve - r_uu / e_u - k * r_sig * mu) / (1.0 + gk * mu)
+        f_inc = k * r_sig + gk * nu
+        dve = r_ve - (a / m) * f_inc
+        du = (r_uu + a * i_m * f_inc) / e_u
+        dp = (r_p + (a * c_r / c_h) * du) / d_p
+        dpe = r_pe + a * dve
+        q_t = a * tm / d
+        den = 1.0 / (1.0 + a * q_t)
+        hge = h * g * ez
+        rvx, rvy, rvz = hge * ex, hge * ey, hge * ez - h * g
+        rpx, rpy, rpz = h * vx - r_pe * ex, h * vy - r_pe * ey, h * vz - r_pe * ez
+        dvx = (rvx - q_t * rpx) * den
+        dvy = (rvy - q_t * rpy) * den
+        dvz = (rvz - q_t * rpz) * den
+        P[0, 0] = px + rpx + a * dvx + dpe * ex
+        P[1, 0] = py + rpy + a * dvy + dpe * ey
+        P[2, 0] = pz + rpz + a * dvz + dpe * ez
+        V[0, 0] = vx + dvx + dve * ex
+        V[1, 0] = vy + dvy + dve * ey
+        V[2, 0] = vz + dvz + dve * ez
+        self.L[0] = L + (r_l + a * du)
+        self.u[0] = u + du
+        self.p[0] = p + dp
+        self.xs[0], self.vs[0] = xn, vn
+        qp = self.q_pump * min(max((self.p_cut - ps) / self.p_band, 0.0), 1.0)
+        vg = min(float(self.vg[0]) + h * (abs(q) - qp), self.v0)
+        self.vg[0] = vg
+        self.ps[0] = self.p0 * (self.v0 / vg) ** self.n_poly
+        self.t_s += h
+        self._kin = kin1
 
     def _substep(self, cmd, h, zoh):
         a = 0.5 * h
         m, g = self.m, self.g
-        pos, vel = self.points.evaluate(self.t_s + a, (0, 1))
+        kin1 = self.points.evaluate_pv(self.t_s + h)
+        # tip at t + h/2 (average of the exact end values: 2nd order like the step);
+        # the tip is channels 0..2 of the point set
+        mid = (self._kin[:, :, 0:3] + kin1[:, :, 0:3]) * 0.5
+        a_mid = mid[0].T
+        va_mid = mid[1].T
         P, V = self.P, self.V
-        D = P - pos.T[self._tip_rows]                       # (3, N) tip -> payload
+        D = P - a_mid                                     # (3, N) tip -> payload
         d = np.sqrt(np.einsum('ij,ij->j', D, D))
         e = D / d
         ez = e[2]
         L, u, p = self.L, self.u, self.p
         ve = np.einsum('ij,ij->j', e, V)                  # e.V
-        vae = np.einsum('ij,ij->j', e, np.broadcast_to(vel.T[self._tip_rows], D.shape))
+        if self._shared:
+            vae = va_mid[:, 0] @ e
+        else:
+            vae = np.einsum('ij,ij->j', e, va_mid)
         k = self.ea / L
         c = self.eta * k
         t_raw = k * (d - L) + c * (ve - vae - u)
@@ -307,10 +443,12 @@ class BatchPlant:
         else:
             i_m = 1.0 / self.m_w
         # friction eq. (11)-(12) and its slope
-        if self.f_s or np.any(f_s):
-            ff, dff = hyd.stribeck_mu(u, f_s, f_d, self.v_s, self.v_d)
-        else:
+        if not (self.f_s or np.any(f_s)):
             ff, dff = 0.0, 0.0
+        elif np.all(np.abs(u) > self.v_d):
+            ff, dff = -f_d * np.sign(u), 0.0          # eq. (12), sliding branch
+        else:
+            ff, dff = hyd.stribeck_mu(u, f_s, f_d, self.v_s, self.v_d)
         # servo valve (exact ZOH) and orifice flow at the mean spool position
         xn, vn = zoh.step(self.xs, self.vs, cmd)
         xm = 0.5 * (self.xs + xn)
@@ -354,15 +492,16 @@ class BatchPlant:
         self.vg = vg
         self.ps = self.p0 * (self.v0 / vg) ** self.n_poly
         self.t_s += h
+        self._kin = kin1
 
     # ------------------------------------------------------------------ outputs
     def _outputs(self):
         if self._cache_t == self.t_s:
             return self._cache
         n = self.n
-        pos, vel, acc = self.points.evaluate(self.t_s, (0, 1, 2))
+        pos, vel = self._kin
         if pos.shape[0] != n:
-            pos, vel, acc = (np.broadcast_to(x, (n, x.shape[1])) for x in (pos, vel, acc))
+            pos, vel = (np.broadcast_to(x, (n, x.shape[1])) for x in (pos, vel))
         ix = self.points.index
         D = self.P - pos.T[self._tip_rows]
         d = np.sqrt(np.einsum('ij,ij->j', D, D))
@@ -371,7 +510,7 @@ class BatchPlant:
         k = self.ea / self.L
         tension = np.maximum(k * (d - self.L) + self.eta * k * sdot, 0.0)
         out = {
-            'pos': pos, 'vel': vel, 'acc': acc, 'ix': ix, 'd': d,
+            'pos': pos, 'vel': vel, 'ix': ix, 'd': d,
             'tension': tension,
             'alpha': np.arccos(np.clip(e[0], -1.0, 1.0)),
             'beta': np.arctan2(-D[2], D[1]),
@@ -407,8 +546,12 @@ class BatchPlant:
     def sensors(self) -> dict:
         """What the emulated devices measure (noise-free; devices.py adds errors)."""
         o = self._outputs()
-        pos, vel, acc, ix = o['pos'], o['vel'], o['acc'], o['ix']
+        pos, vel, ix = o['pos'], o['vel'], o['ix']
         deck_vz = vel[:, ix['deck_z']]
+        acc = o.get('acc')
+        if acc is None:
+            (acc,) = self.points.evaluate(self.t_s, (2,))
+            acc = o['acc'] = np.broadcast_to(acc, pos.shape)
         return {
             'heave_m': pos[:, ix['mru_z']] - self._mru_z0,
             'heave_rate_mps': vel[:, ix['mru_z']].copy(),

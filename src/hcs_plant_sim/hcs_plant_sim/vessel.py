@@ -142,7 +142,24 @@ class PointSet:
         self._vel = (cv.real, cv.imag)
         ca = -(w ** 2) * c
         self._acc = (ca.real, ca.imag)
+        # fused position+velocity map: [sin, cos] (2K) -> [pos, vel] (2C)
+        top = np.concatenate([self._pos[0], self._vel[0]], axis=-1)
+        bot = np.concatenate([self._pos[1], self._vel[1]], axis=-1)
+        self._pv = np.concatenate([top, bot], axis=-2)          # (N|1, 2K, 2C)
+        self._pv0 = self._pv[0]
+        self._c2 = np.concatenate([self.const, np.zeros_like(self.const)])
+        self._nc = len(self.names)
         return self
+
+    def evaluate_pv(self, t_s: float) -> np.ndarray:
+        """Positions and velocities of every channel at t: array (2, N|1, C), fast path."""
+        a = self._omega * t_s + self._phase
+        sc = np.concatenate([np.sin(a), np.cos(a)], axis=-1)
+        if self._shared:
+            v = sc @ self._pv0 + self._c2
+            return v.reshape(2, 1, self._nc)
+        v = np.einsum('nk,nkc->nc', sc, self._pv) + self._c2
+        return v.reshape(v.shape[0], 2, self._nc).transpose(1, 0, 2)
 
     def evaluate(self, t_s: float, derivs=(0, 1)):
         """Returns a tuple of arrays (N, C) (or (1, C) for a shared sea), one per derivative."""

@@ -1,0 +1,30 @@
+# plant_sim parameters (ROS params file). Values live here only; the node holds types/ranges.
+# Physics parameters are in config/plant.yaml, the sea and timeline in config/scenarios/.
+plant_sim:
+  ros__parameters:
+    scenario: paper_case1          # config/scenarios/NAME.yaml, or a path to a YAML file
+    plant_file: ''                 # '' = config/plant.yaml
+    seed: 0                        # added to the scenario's seed (sea realisation, sensor noise)
+    can_interface: remote          # socketcan + can0 on hardware-in-the-loop; remote here
+    can_channel: ws://127.0.0.1:54001/
+    can_bitrate: 0                 # 0 = leave the bus its own
+    dbc_file: ''                   # '' = config/hcs.dbc
+    physics_rate_hz: 1000.0        # physics sub-steps (>= 1 kHz), paced by the wall clock
+    loop_period_s: 0.002           # wall-clock wake-up of the pacing loop (catches up in sub-steps)
+    max_catch_up_s: 0.1            # behind by more than this: count an overrun and skip ahead
+    mru_rate_hz: 100.0             # MRU frames, 100-200 Hz
+    sensor_rate_hz: 100.0          # winch sensor frames (relative velocity, encoder, pressures)
+    servo_status_rate_hz: 50.0
+    truth_rate_hz: 100.0           # /hcs/sim/truth
+    diagnostics_period_s: 1.0
+    servo_timeout_s: 0.1           # spool to 0 and brake on after this long without SERVO_CMD
+    # optional realistic MRU errors (0 = ideal): heave noise max(noise_m, fraction*|heave|)
+    mru_noise_m: 0.0               # e.g. 0.05 (the usual "5 cm or 5 %" spec)
+    mru_noise_fraction: 0.0        # e.g. 0.05
+    mru_latency_s: 0.0
+    mru_heave_bias_m: 0.0
+    mru_attitude_bias_rad: 0.0
+    mru_status: 0                  # status bits sent in every MRU frame (0 = OK)
+    mru_settling_s: 0.0            # status bit1 (settling) during the first seconds
+    relvel_noise_mps: 0.0          # relative-velocity sensor noise (std)
+    pressure_noise_pa: 0.0

@@ -1,0 +1,225 @@
+"""plant_sim node: the plant core stepped in real time, its devices on the CAN bus.
+
+Thin rclpy shell around `plant.BatchPlant` (n = 1) and `devices`:
+- a pacing thread steps the physics in fixed sub-steps of 1/physics_rate_hz (>= 1 kHz)
+  to follow the wall clock (monotonic); behind by more than max_catch_up_s it counts an
+  overrun and skips ahead (reported on /diagnostics);
+- after every sub-step the devices send the frames that are due (MRU, winch sensors,
+  servo status) and the received SERVO_CMD frames set the spool command and the brake
+  (servo amplifier: clamping, rejections, watchdog);
+- /hcs/sim/truth (hcs_msgs/PlantTruth) at truth_rate_hz; header.stamp = the sample's
+  time on the node clock (clock at start + simulated time, the simulation runs in real
+  time); relative_velocity_mps = payload_vz - deck_vz exactly;
+- a non-finite state: FAULT on /diagnostics, truth and device frames stop.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+from rclpy.duration import Duration
+from rclpy.node import Node
+
+from hcs_common.can_bus import SupervisedBus
+from hcs_common.can_codec import CanCodec
+from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, ParamSpec,
+                                    declare_parameters, diag_status, finite_guard, run_nodes)
+from hcs_msgs.msg import PlantTruth
+
+from .devices import Mru, ServoAmplifier, WinchSensors
+from .params import load_plant_params
+from .plant import TRUTH_KEYS, BatchPlant
+from .scenario import load_scenario
+
+PARAMS = [
+    ParamSpec('scenario', 'string', 'scenario name (config/scenarios) or YAML path', read_only=True),
+    ParamSpec('plant_file', 'string', "plant parameters YAML ('' = config/plant.yaml)", read_only=True),
+    ParamSpec('seed', 'int', 'added to the scenario seed', min=0, read_only=True),
+    ParamSpec('can_interface', 'string', 'python-can interface', read_only=True),
+    ParamSpec('can_channel', 'string', 'python-can channel', read_only=True),
+    ParamSpec('can_bitrate', 'int', 'bit/s, 0 = leave the bus its own', min=0, read_only=True),
+    ParamSpec('dbc_file', 'string', "DBC ('' = config/hcs.dbc)", read_only=True),
+    ParamSpec('physics_rate_hz', 'double', 'physics sub-step rate', min=1000.0, max=100000.0, read_only=True),
+    ParamSpec('loop_period_s', 'double', 'pacing loop wake-up period', min=0.0005, max=0.05, read_only=True),
+    ParamSpec('max_catch_up_s', 'double', 'overrun threshold', min=0.005, max=10.0, read_only=True),
+    ParamSpec('mru_rate_hz', 'double', 'MRU frame rate', min=100.0, max=200.0, read_only=True),
+    ParamSpec('sensor_rate_hz', 'double', 'winch sensor frame rate', min=1.0, max=1000.0, read_only=True),
+    ParamSpec('servo_status_rate_hz', 'double', 'SERVO_STATUS rate', min=1.0, max=1000.0, read_only=True),
+    ParamSpec('truth_rate_hz', 'double', '/hcs/sim/truth rate', min=1.0, max=1000.0, read_only=True),
+    ParamSpec('diagnostics_period_s', 'double', '/diagnostics period', min=0.05, max=60.0, read_only=True),
+    ParamSpec('servo_timeout_s', 'double', 'servo amplifier command timeout', min=0.001, max=10.0, read_only=True),
+    ParamSpec('mru_noise_m', 'double', 'MRU heave noise floor (std)', min=0.0, max=10.0, read_only=True),
+    ParamSpec('mru_noise_fraction', 'double', 'MRU heave noise, fraction of |heave|', min=0.0, max=1.0, read_only=True),
+    ParamSpec('mru_latency_s', 'double', 'MRU latency', min=0.0, max=1.0, read_only=True),
+    ParamSpec('mru_heave_bias_m', 'double', 'MRU heave bias', min=-10.0, max=10.0, read_only=True),
+    ParamSpec('mru_attitude_bias_rad', 'double', 'MRU roll/pitch bias', min=-0.5, max=0.5, read_only=True),
+    ParamSpec('mru_status', 'int', 'MRU status bits', min=0, max=15, read_only=True),
+    ParamSpec('mru_settling_s', 'double', 'MRU settling bit duration', min=0.0, max=3600.0, read_only=True),
+    ParamSpec('relvel_noise_mps', 'double', 'relative velocity noise (std)', min=0.0, max=1.0, read_only=True),
+    ParamSpec('pressure_noise_pa', 'double', 'load pressure noise (std)', min=0.0, max=1.0e7, read_only=True),
+]
+
+
+class PlantSimNode(Node):
+    def __init__(self, **kw):
+        super().__init__('plant_sim', **kw)
+        self.params = p = declare_parameters(self, PARAMS)
+        self.add_on_set_parameters_callback(finite_guard(PARAMS))
+        # configuration errors (ConfigError is a ValueError) surface before anything starts
+        self.scenario = load_scenario(p['scenario'])
+        plant_params = load_plant_params(p['plant_file'] or None)
+        self.dt = 1.0 / p['physics_rate_hz']
+        self.plant = BatchPlant(plant_params, self.scenario, n=1, seed=p['seed'], max_step_s=self.dt)
+        self.codec = CanCodec(p['dbc_file'] or None)
+        self.mru = Mru(self.codec, p['mru_rate_hz'], p['mru_noise_m'], p['mru_noise_fraction'],
+                       p['mru_latency_s'], p['mru_heave_bias_m'], p['mru_attitude_bias_rad'],
+                       p['mru_status'], p['mru_settling_s'], seed=p['seed'] + 101)
+        self.winch = WinchSensors(self.codec, p['sensor_rate_hz'], p['relvel_noise_mps'],
+                                  p['pressure_noise_pa'], seed=p['seed'] + 202)
+        self.servo = ServoAmplifier(self.codec, p['servo_timeout_s'], p['servo_status_rate_hz'])
+        self.bus = SupervisedBus(p['can_interface'], p['can_channel'], p['can_bitrate'])
+        self.truth_pub = self.create_publisher(PlantTruth, '/hcs/sim/truth', 10)
+        self.truth_period = 1.0 / p['truth_rate_hz']
+        self._next_truth = 0.0
+        self.overruns = 0
+        self.skipped_s = 0.0
+        self.steps = 0
+        self.frames_sent = 0
+        self.frames_failed = 0
+        self.encode_errors = 0
+        self.fault = ''
+        self.max_lag_s = 0.0
+        self._stop = threading.Event()
+        self._lock = threading.Lock()
+        self.diagnostics = DiagnosticsPublisher(self, self._collect, p['diagnostics_period_s'])
+        self._ros_t0 = self.get_clock().now()
+        self._thread = threading.Thread(target=self._loop, name='plant_sim-physics', daemon=True)
+        self._thread.start()
+        self.get_logger().info(
+            f"scenario '{self.scenario.name}', physics {p['physics_rate_hz']:.0f} Hz, "
+            f"CAN {p['can_interface']}:{p['can_channel']}")
+
+    # -- pacing loop ------------------------------------------------------
+    def _loop(self):
+        p = self.params
+        dt, plant, bus = self.dt, self.plant, self.bus
+        wall0 = time.monotonic()
+        sim_t = 0.0
+        offset = 0.0          # wall seconds skipped after overruns
+        while not self._stop.is_set():
+            # receive everything pending (non-blocking)
+            for _ in range(64):
+                msg = bus.recv(timeout=0.0)
+                if msg is None:
+                    break
+                self.servo.receive(msg, sim_t)
+            target = time.monotonic() - wall0 - offset
+            lag = target - sim_t
+            if lag > p['max_catch_up_s']:
+                self.overruns += 1
+                skip = lag - dt
+                offset += skip
+                self.skipped_s += skip
+                target -= skip
+            self.max_lag_s = max(self.max_lag_s, lag)
+            while sim_t + dt <= target + 1e-12 and not self.fault:
+                cmd, brake = self.servo.outputs(sim_t)
+                plant.set_brake(brake)
+                plant.step(cmd, dt)
+                sim_t = plant.t_s
+                self.steps += 1
+                if not plant.finite()[0]:
+                    self._set_fault('non-finite plant state at t = %.3f s' % sim_t)
+                    break
+                self._emit(sim_t)
+                # new command frames between sub-steps keep the latency at one sub-step
+                msg = bus.recv(timeout=0.0)
+                while msg is not None:
+                    self.servo.receive(msg, sim_t)
+                    msg = bus.recv(timeout=0.0)
+            sleep = (sim_t + dt) - (time.monotonic() - wall0 - offset)
+            time.sleep(min(max(sleep, 0.0), p['loop_period_s']) if not self.fault else 0.05)
+
+    def _emit(self, t):
+        due_truth = t + 1e-9 >= self._next_truth
+        if not (due_truth or self.mru.peek(t) or self.winch.peek(t) or self.servo.peek(t)):
+            return
+        sens = self.plant.sensors()
+        s = {k: float(v[0]) for k, v in sens.items()}
+        frames = self.mru.frames(t, s) + self.winch.frames(t, s)
+        frames += self.servo.status_frames(t, s['spool_position'], bool(sens['brake_engaged'][0]))
+        for f in frames:
+            if self.bus.send(f):
+                self.frames_sent += 1
+            else:
+                self.frames_failed += 1
+        if due_truth:
+            self._next_truth += self.truth_period * max(1, math.floor((t - self._next_truth) / self.truth_period) + 1)
+            self._publish_truth(t)
+
+    def _publish_truth(self, t):
+        tr = self.plant.truth()
+        vals = {k: tr[k][0] for k in TRUTH_KEYS}
+        if not all(np.isfinite(float(v)) for k, v in vals.items() if k != 'rope_slack'):
+            self._set_fault('non-finite truth at t = %.3f s' % t)
+            return
+        msg = PlantTruth()
+        msg.header.stamp = (self._ros_t0 + Duration(nanoseconds=int(round(t * 1e9)))).to_msg()
+        msg.header.frame_id = 'world'
+        for k in TRUTH_KEYS:
+            if k == 'rope_slack':
+                msg.rope_slack = bool(vals[k])
+            elif k == 'relative_velocity_mps':
+                continue
+            else:
+                setattr(msg, k, float(vals[k]))
+        msg.relative_velocity_mps = msg.payload_vz_mps - msg.target_deck_vz_mps
+        try:
+            self.truth_pub.publish(msg)
+        except Exception:  # noqa: BLE001 - context shut down under the thread
+            self._stop.set()
+
+    def _set_fault(self, why):
+        if not self.fault:
+            self.fault = why
+            self.get_logger().error(f'FAULT: {why}; truth and device frames stopped')
+            try:
+                self.diagnostics.publish_now()
+            except Exception:  # noqa: BLE001
+                pass
+
+    # -- diagnostics ------------------------------------------------------
+    def _collect(self):
+        sv = self.servo.counters()
+        values = {
+            'sim_time_s': self.plant.t_s, 'physics_steps': self.steps, 'overruns': self.overruns,
+            'skipped_s': self.skipped_s, 'max_lag_s': self.max_lag_s,
+            'frames_sent': self.frames_sent, 'frames_failed': self.frames_failed,
+            'commands_accepted': sv['accepted'], 'commands_clamped': sv['clamped'],
+            'commands_rejected': sv['rejected'], 'watchdog_tripped': sv['watchdog_tripped'],
+            'bus_connected': self.bus.connected, 'scenario': self.scenario.name,
+        }
+        values.update({k: v for k, v in sv.items() if k.startswith('rejected_')})
+        if self.fault:
+            level, text = ERROR, f'FAULT: {self.fault}'
+        elif self.overruns or not self.bus.connected:
+            level, text = WARN, ('overruns' if self.overruns else 'CAN bus not connected')
+        else:
+            level, text = OK, 'running'
+        return [diag_status('plant_sim', level, text, values, hardware_id='plant_sim')]
+
+    def close(self):
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+        self.bus.shutdown()
+
+
+def main(args=None):
+    return run_nodes([PlantSimNode], args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
