@@ -15,3 +15,5 @@ recorder:
     fsync: false                   # fsync every chunk (power-loss safety, costs I/O)
     diagnostics_period_s: 1.0
     executor: events               # events (rclpy EventsExecutor, lower CPU) | single
+    write_enabled: true            # false = subscribe and count only (benchmark baseline)
+    stats_file: ""                 # if set, final counters as JSON on exit

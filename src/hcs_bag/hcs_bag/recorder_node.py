@@ -52,6 +52,10 @@ PARAMS = [
     ParamSpec('fsync', 'bool', 'fsync each chunk (power-loss safety, costs I/O)', fallback=False),
     ParamSpec('diagnostics_period_s', 'double', 'period of /diagnostics reports', min=0.1, max=60.0,
               fallback=1.0),
+    ParamSpec('write_enabled', 'bool', 'false = subscribe and count only (benchmark baseline)',
+              fallback=True),
+    ParamSpec('stats_file', 'string', 'if set, a JSON of the final counters is written here on exit',
+              fallback=''),
     ParamSpec('executor', 'string', 'events (rclpy EventsExecutor, lower CPU) or single',
               fallback='events'),
 ]
@@ -88,6 +92,8 @@ class Recorder(Node):
         self.disk_errors = 0
         self.last_error = ''
         self.received = 0
+        self.received_per_topic: dict[str, int] = {}
+        self.first_rx_ns = self.last_rx_ns = 0
         self._rate_mark = (time.monotonic(), 0)
         self._rate = 0.0
         self.create_timer(p['discovery_period_s'], self.discover)
@@ -124,8 +130,10 @@ class Recorder(Node):
                              reliability=ReliabilityPolicy(sub_q.reliability),
                              durability=DurabilityPolicy(sub_q.durability))
             self.writer.add_topic(info)
-            events = SubscriptionEventCallbacks(message_lost=self._on_lost,
-                                                use_default_callbacks=False)
+            # message-lost events: only with the SingleThreadedExecutor; the EventsExecutor of
+            # rclpy 7.1.6 spins forever in EventHandler.take_data once such an event fires
+            events = (SubscriptionEventCallbacks(message_lost=self._on_lost, use_default_callbacks=False)
+                      if self.p['executor'] == 'single' else SubscriptionEventCallbacks(use_default_callbacks=False))
             self.subs[topic] = self.create_subscription(
                 msg_cls, topic, self._callback(topic, info.has_stamp), qos, raw=True,
                 event_callbacks=events)
@@ -142,10 +150,25 @@ class Recorder(Node):
     def _callback(self, topic, has_stamp):
         writer = self.writer
         now = time.time_ns
+        counts = self.received_per_topic
+        counts[topic] = 0
+        if not self.p['write_enabled']:
+            def count_only(data):
+                t = now()
+                self.received += 1
+                counts[topic] += 1
+                if not self.first_rx_ns:
+                    self.first_rx_ns = t
+                self.last_rx_ns = t
+            return count_only
 
         def cb(data):
             t = now()
             self.received += 1
+            counts[topic] += 1
+            if not self.first_rx_ns:
+                self.first_rx_ns = t
+            self.last_rx_ns = t
             if writer.closed:
                 self.not_written += 1
                 return
@@ -199,6 +222,8 @@ class Recorder(Node):
         return [diag_status('recorder', level, msg, values)]
 
     def close(self):
+        if self.p['stats_file']:
+            self._write_stats()
         if self.writer.closed:
             return
         try:
@@ -208,6 +233,25 @@ class Recorder(Node):
         except BagWriteError as exc:
             print(f'[recorder] cannot finish the recording: {exc}', file=sys.stderr, flush=True)
             self.writer.abandon()
+
+
+    def _write_stats(self):
+        import json
+        import os
+        w = self.writer
+        stats = {'received': self.received, 'received_per_topic': self.received_per_topic,
+                 'written': w.total_messages, 'bytes': w.total_bytes,
+                 'message_lost_events': self.lost, 'not_written': self.not_written,
+                 'disk_errors': self.disk_errors, 'first_rx_ns': self.first_rx_ns,
+                 'last_rx_ns': self.last_rx_ns, 'write_enabled': self.p['write_enabled'],
+                 'executor': self.p['executor']}
+        path = self.p['stats_file']
+        try:
+            with open(path + '.tmp', 'w') as f:
+                json.dump(stats, f)
+            os.replace(path + '.tmp', path)
+        except OSError as exc:
+            print(f'[recorder] cannot write {path}: {exc.strerror}', file=sys.stderr, flush=True)
 
 
 def spin_node(factory, args=None) -> int:
@@ -248,6 +292,9 @@ def spin_node(factory, args=None) -> int:
 
 
 def main(args=None) -> int:
+    import faulthandler
+    import signal
+    faulthandler.register(signal.SIGUSR1)  # `kill -USR1 PID` prints every thread's stack
     return spin_node(Recorder, args)
 
 

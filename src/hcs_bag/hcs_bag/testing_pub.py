@@ -28,6 +28,8 @@ def main(argv=None) -> int:
                     help='start once every topic has this many subscribers')
     ap.add_argument('--wait-timeout', type=float, default=60.0)
     ap.add_argument('--start-delay', type=float, default=0.0, help='create the topics this late')
+    ap.add_argument('--start-at', type=float, default=0.0,
+                    help='wall time (epoch s) of the first message, to synchronise publishers')
     ap.add_argument('--report', default='')
     ap.add_argument('--node-name', default='testing_pub')
     args = ap.parse_args(argv)
@@ -72,6 +74,9 @@ def main(argv=None) -> int:
             time.sleep(0.02)
         if args.type == 'string':
             payloads = None
+        if args.start_at:
+            while not stop['now'] and time.time() < args.start_at:
+                time.sleep(min(0.05, max(0.0, args.start_at - time.time())))
         period = 1.0 / args.rate
         n_rounds = int(round(args.duration * args.rate))
         t0 = time.monotonic()
@@ -89,7 +94,10 @@ def main(argv=None) -> int:
                 counts[t] += 1
             last_wall = time.time_ns()
         elapsed = time.monotonic() - t0
-        time.sleep(0.3)  # let reliable readers take the tail before the writers go away
+        # reliable readers that lag behind still get the tail before the writers go away
+        from rclpy.duration import Duration
+        for p in pubs:
+            p.wait_for_all_acked(Duration(seconds=10.0))
     except (KeyboardInterrupt, ExternalShutdownException):
         elapsed = 0.0
     rep = {'published': counts, 'first_wall_ns': first_wall, 'last_wall_ns': last_wall,

@@ -1,0 +1,182 @@
+#!/usr/bin/env python3
+"""Recorder throughput and player timing.
+
+  ./scripts/bench.sh record [--duration 30] [--topics 10] [--rate 2000] [--executor events]
+
+1. baseline: the recorder's subscriptions on N topics of ~100-byte std_msgs/String at
+   RATE Hz each (N*RATE msgs/s offered), counting only (write_enabled:=false);
+2. recording: the same, writing zstd-chunked MCAP; same run, same publishers;
+   msgs_per_s / mb_per_s sustained over --duration, drops = published - recorded;
+   CPU of the recorder process (share of one core);
+3. player timing: a synthetic 10 s run (truth, status, servo at 50 Hz) played into a
+   subscriber process; error = (reception offset - recorded offset), constant latency
+   removed; p50/p99/max (the issue's target: p99 <= 5 ms).
+
+Publishers are separate processes (2, each half the topics) publishing pre-serialized
+bytes. Writes runs/bench/record.json and prints a table.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pickle
+import signal
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hcs_common.graph import Graph, wait_for
+
+ROOT = Path(__file__).resolve().parents[2]
+OUT = ROOT / 'runs' / 'bench' / 'record.json'
+
+
+def _cpu_s(pid: int) -> float:
+    try:
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    except (OSError, IndexError, ValueError):
+        return float('nan')
+
+
+def throughput(tmp: Path, write: bool, a) -> dict:
+    stats = tmp / f'stats_{int(write)}.json'
+    out = tmp / f'bench_{int(write)}.mcap'
+    with Graph(tmp / f'logs_{int(write)}') as g:
+        rec = g.start('hcs_bag', 'recorder', 'recorder.yaml', {
+            'output': str(out), 'include': '/bench/.*', 'queue_depth': 10000,
+            'write_enabled': write, 'stats_file': str(stats), 'executor': a.executor})
+        halves = [list(range(0, a.topics // 2)), list(range(a.topics // 2, a.topics))]
+        pubs = []
+        start_at = time.time() + 10.0   # both publishers start together, after discovery
+        for h, idx in enumerate(halves):
+            pubs.append(g.start_python(f'pub{h}', [
+                '-m', 'hcs_bag.testing_pub', '--node-name', f'bench_pub{h}', '--prefix', f'/bench/p{h}_',
+                '--topics', str(len(idx)), '--rate', str(a.rate), '--duration', str(a.duration),
+                '--size', '100', '--report', str(tmp / f'pub{h}_{int(write)}.json'),
+                '--wait-timeout', '60', '--start-at', f'{start_at:.3f}']))
+        # CPU is measured over the publishing period (after the subscriptions matched)
+        wait_for(lambda: all(f'recording /bench/p{h}_0 ' in rec.log_text() for h in (0, 1)), 60,
+                 what='recorder subscribed')
+        time.sleep(max(0.0, start_at - time.time()))
+        cpu0, w0 = _cpu_s(rec.pid), time.monotonic()
+        for p in pubs:
+            wait_for(lambda p=p: not p.alive(), a.duration + 120, what=f'{p.name} finished')
+        cpu1, w1 = _cpu_s(rec.pid), time.monotonic()
+        time.sleep(1.0)   # let the recorder drain its queues
+        rec.signal(signal.SIGINT)
+        wait_for(lambda: not rec.alive(), 60, what='recorder exit')
+    published = 0
+    elapsed, first, last = [], [], []
+    for h in (0, 1):
+        r = json.loads((tmp / f'pub{h}_{int(write)}.json').read_text())
+        published += sum(r['published'].values())
+        elapsed.append(r['elapsed_s'])
+        first.append(r['first_wall_ns'])
+        last.append(r['last_wall_ns'])
+    s = json.loads(stats.read_text())
+    got = s['written'] if write else s['received']
+    # sustained rate: from the first publication to the last message the recorder took
+    # (a recorder that lags behind stretches the span and lowers the figure)
+    span = max(1e-9, (max(s['last_rx_ns'], max(last)) - min(first)) / 1e9)
+    res = {'published': published, 'recorded' if write else 'received': got,
+           'drops': published - got, 'message_lost_events': s['message_lost_events'],
+           'msgs_per_s': got / span, 'offered_msgs_per_s': published / max(elapsed),
+           'span_s': span, 'recorder_lag_s': (s['last_rx_ns'] - max(last)) / 1e9,
+           'recorder_cpu_share': (cpu1 - cpu0) / (w1 - w0)}
+    if write:
+        res['mb_per_s'] = s['bytes'] / span / 1e6
+        res['file_mb'] = out.stat().st_size / 1e6 if out.exists() else None
+        res['payload_bytes'] = s['bytes']
+    return res
+
+
+def player_timing(tmp: Path) -> dict:
+    from hcs_bag.bag_reader import Bag
+    from hcs_bag.testing import synthetic_run
+    bag = tmp / 'play.mcap'
+    counts = synthetic_run(str(bag), duration_s=10.0, rate_hz=50.0)
+    b = Bag(str(bag))
+    recorded = list(b.messages())
+    topics = [f'{t}:{typ}' for t, typ in b.topic_types().items()]
+    got_path = tmp / 'got.pickle'
+    with Graph(tmp / 'logs_play') as g:
+        g.start_python('sub', ['-m', 'hcs_bag.testing_sub', '--expect', str(sum(counts.values())),
+                               '--timeout', '120', '--out', str(got_path)]
+                       + [x for t in topics for x in ('--topic', t)])
+        player = g.start('hcs_bag', 'player', 'player.yaml',
+                         {'input': str(bag), 'wait_for_subscribers_s': 30.0})
+        wait_for(got_path.exists, 150, what='subscriber got everything')
+        wait_for(lambda: not player.alive(), 30, what='player exit')
+    got = pickle.loads(got_path.read_bytes())
+    identical = all([d for _, d in got[t]] == [m.data for m in recorded if m.topic == t] for t in counts)
+    recv_by_topic = {t: [ns for ns, _ in v] for t, v in got.items()}
+    seen, log, recv = {}, [], []
+    for m in sorted(recorded, key=lambda m: m.log_time_ns):
+        k = seen.get(m.topic, 0)
+        seen[m.topic] = k + 1
+        log.append(m.log_time_ns)
+        recv.append(recv_by_topic[m.topic][k])
+    log, recv = np.array(log, float), np.array(recv, float)
+    err = (recv - recv[0]) - (log - log[0])
+    err = np.abs(err - np.median(err)) / 1e6
+    return {'messages': int(len(err)), 'byte_identical_in_order': bool(identical),
+            'error_p50_ms': float(np.percentile(err, 50)), 'error_p99_ms': float(np.percentile(err, 99)),
+            'error_max_ms': float(err.max()), 'target_p99_ms': 5.0}
+
+
+def table(r: dict) -> str:
+    b, w, p = r['baseline'], r['recording'], r['player_timing']
+    rows = [('', 'baseline (no write)', 'recording'),
+            ('offered msgs/s', f'{b["offered_msgs_per_s"]:.0f}', f'{w["offered_msgs_per_s"]:.0f}'),
+            ('msgs/s', f'{b["msgs_per_s"]:.0f}', f'{w["msgs_per_s"]:.0f}'),
+            ('MB/s', '', f'{w["mb_per_s"]:.2f}'),
+            ('drops', f'{b["drops"]}', f'{w["drops"]}'),
+            ('recorder CPU (1 core)', f'{100 * b["recorder_cpu_share"]:.0f} %',
+             f'{100 * w["recorder_cpu_share"]:.0f} %')]
+    lines = [f'{a:<24}{x:>22}{y:>14}' for a, x, y in rows]
+    lines.append(f'target: >= {r["target_msgs_per_s"]} msgs/s with 0 drops -> '
+                 f'{"MET" if r["target_met"] else "NOT MET"}')
+    lines.append(f'player timing error over {p["messages"]} msgs: p50 {p["error_p50_ms"]:.2f} ms, '
+                 f'p99 {p["error_p99_ms"]:.2f} ms (target <= 5), max {p["error_max_ms"]:.2f} ms; '
+                 f'byte-identical in order: {p["byte_identical_in_order"]}')
+    return '\n'.join(lines)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--duration', type=float, default=30.0)
+    ap.add_argument('--topics', type=int, default=10)
+    ap.add_argument('--rate', type=float, default=2000.0, help='Hz per topic')
+    ap.add_argument('--executor', default='events', choices=('events', 'single'))
+    ap.add_argument('--out', type=Path, default=OUT)
+    a = ap.parse_args()
+    with tempfile.TemporaryDirectory(prefix='hcs_bench_record_') as d:
+        tmp = Path(d)
+        base = throughput(tmp, False, a)
+        rec = throughput(tmp, True, a)
+        play = player_timing(tmp)
+    result = {
+        'duration_s': a.duration, 'topics': a.topics, 'rate_hz_per_topic': a.rate,
+        'message_bytes': 100, 'executor': a.executor, 'cpus': os.cpu_count(),
+        'load_avg_1min': os.getloadavg()[0],
+        'msgs_per_s': rec['msgs_per_s'], 'mb_per_s': rec['mb_per_s'], 'drops': rec['drops'],
+        'baseline_msgs_per_s': base['msgs_per_s'], 'baseline_drops': base['drops'],
+        'target_msgs_per_s': 20000,
+        'target_met': rec['msgs_per_s'] >= 20000 * 0.98 and rec['drops'] == 0,
+        'player_timing_error_p99_ms': play['error_p99_ms'],
+        'baseline': base, 'recording': rec, 'player_timing': play,
+    }
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(json.dumps(result, indent=2))
+    print(table(result))
+    print(f'\nwrote {a.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
