@@ -6,8 +6,8 @@ controller:
     # --- PID of eq. (15), parallel form u = kp*e + ki*int(e) + kd*de/dt, e in m/s.
     # Default gains: see "Default gains" at the end of this file.
     kp: 0.5
-    ki: 30.0
-    kd: 0.25
+    ki: 20.0
+    kd: 0.2
     antiwindup: back_calculation
     tracking_time_constant_s: 0.05
     i_clamp_min: -1.0
@@ -43,24 +43,25 @@ controller:
     supply_pressure_max_pa: 35000000.0
     diagnostics_period_s: 1.0
 
-# Default gains (kp 0.5, ki 30, kd 0.25, derivative filter 0.04 s, on the measurement):
+# Default gains (kp 0.5, ki 20, kd 0.2, derivative filter 0.04 s, on the measurement):
 # chosen on the plant core (hcs_plant_sim, config/plant.yaml) by batch sweeps of
-# HeaveControlLaw on paper_case1/2. What limits them is the payload's axial mode on
-# the elastic rope, sqrt(EA / (L m)): 13.3 rad/s at 20 m, 7 rad/s at 75 m (the paper
-# cases lower from 20 m to ~73 m), 2-4 % damped. Small-signal plant gain spool ->
-# relative velocity K = 2.6 m/s (measured: flat 0.5-7 rad/s, x10 peak at the rope mode).
-#   - kd (acceleration feedback) damps that mode: closed loop s^3 + (2 z w0 + K w0^2 kd) s^2
+# HeaveControlLaw over the scenarios. What limits them is the payload's axial mode on
+# the elastic rope, w0 = sqrt(EA / (L m)): 15.6 rad/s at 15 m, 13.3 at 20 m, 7 at 75 m
+# (the paper cases lower from 20 m to ~73 m), 2-4 % damped. Small-signal plant gain
+# spool -> relative velocity K = 2.6 m/s (measured: flat 0.5-7 rad/s, x10 at the mode).
+#   - kd (acceleration feedback) damps that mode: the closed loop s^3 + (2 z w0 + K w0^2 kd) s^2
 #     + w0^2 (1 + K kp) s + K w0^2 ki needs ki < w0^2 kd (1 + K kp) (Routh), so the long
-#     rope (small w0) sets the lower bound of kd; the sampling (200 Hz) and the derivative
-#     filter set its upper bound at the short rope (limit cycle at kd > 0.3 with 20 m).
-#     kd 0.25 sits in the middle: stable from 20 m to 75 m with kd +-0.05.
-#   - ki 30: the disturbance rejection at the wave frequency (|S| ~ w / (K ki)); ki 40
-#     gains 0.4 % of compensation ratio but has no kd margin left at 75 m.
-#   - kp 0.5: kp >= 2 destabilises the 20 m rope with this kd.
-# Measured with these gains (60 s, scripts/bench/control.py for the full table):
-# paper_case1 compensation ratio 0.984, paper_case2 0.988; setpoint step overshoot
-# 0.8 % / 0.1 %, steady-state error 0.11 % / 0.05 % (test_law_closed_loop.py).
+#     rope (small w0) sets the lower bound of kd; the 200 Hz sampling and the derivative
+#     filter set its upper bound at the short rope (limit cycle, slack rope, above ~0.22
+#     at 15 m). kd 0.2 with ki 20 is stable from 15 m to 75 m and in sea state 4.
+#   - ki: disturbance rejection at the wave frequency (|S| ~ w / (K ki)). ki 30 / kd 0.25
+#     scores 0.984 / 0.991 in the paper cases but goes unstable at 15 m (jonswap_ss3) and
+#     in jonswap_ss4; the GA tuner can raise ki per sea state (paper section 4.2).
+#   - kp 0.5: kp >= 2 destabilises the 20 m rope.
+# Measured with these gains (scripts/bench/control.py, full scenarios): compensation
+# ratio paper_case1 0.977, paper_case2 0.986, jonswap_ss3 0.974, jonswap_ss4 0.980;
+# setpoint step overshoot < 1 %, steady-state error < 0.1 % (test_law_closed_loop.py).
 # Feedforward of the crane tip is off by default: the supply vessel heaves coherently
 # with the crane vessel in these scenarios, so cancelling the tip alone leaves the
-# feedback a larger disturbance (ratio 0.981 / 0.973 with it); with a fixed target it
-# helps (0.984 -> 0.997 in paper_case1 with the target vessel's motion set to 0).
+# feedback a larger disturbance (the ratio drops); with a fixed target it helps
+# (0.984 -> 0.997 in paper_case1 with the target vessel's motion set to 0).

@@ -23,6 +23,7 @@ hcs_common.metrics (the one definition of each):
                        start of compensation: the step response plus the wave residual.
   steady_state_error   metrics.steady_state_error of the raw relative velocity (last 20 %).
   settling_time_s      metrics.settling_time_s (2 % band) of the isolated step response.
+  saturated_fraction   share of the compensating time at full spool (|u| >= 0.999).
 """
 from __future__ import annotations
 
@@ -52,19 +53,29 @@ def _gains_array(gains, law: HeaveControlLaw) -> np.ndarray:
     return g
 
 
-def run(scenario, settings: dict | None = None, gains=None, duration_s=None, seed=0,
+def run(scenario, settings: dict | None = None, gains=None, duration_s=None, seeds=0,
         control_dt_s: float = 0.005, setpoint_mps: float | None = None):
-    """Closed loop of HeaveControlLaw on N plants (one per row of gains)."""
+    """Closed loop of HeaveControlLaw on N plants.
+
+    gains: None (the settings' gains), (kp, ki, kd), or an (N, 3) array, one row per plant.
+    seeds: an int (every plant the same sea) or a sequence, one sea realisation per plant
+      (scenario.seed + seed, as BatchPlant). N = the number of gain rows or of seeds."""
     from hcs_plant_sim.closed_loop import run_closed_loop
     s = law_settings_for(scenario, **(settings or {}))
     if setpoint_mps is not None:
         s['setpoint_mps'] = float(setpoint_mps)
     probe = HeaveControlLaw(s)
     g = _gains_array(gains, probe)
-    law = HeaveControlLaw(s, n=len(g))
-    law.set_gains(g[:, 0], g[:, 1], g[:, 2])
-    return run_closed_loop(scenario, law, n=len(g), duration_s=duration_s,
-                           control_dt_s=control_dt_s, seed=seed)
+    n_seeds = 1 if np.ndim(seeds) == 0 else len(seeds)
+    n = max(len(g), n_seeds)
+    if len(g) not in (1, n) or n_seeds not in (1, n):
+        raise ValueError(f'{len(g)} gain rows and {n_seeds} seeds do not match')
+    g = np.broadcast_to(g, (n, 3))
+    seed_arg = seeds if np.ndim(seeds) == 0 or n_seeds == n else list(seeds) * n
+    law = HeaveControlLaw(s, n=n)
+    law.set_gains(g[:, 0].copy(), g[:, 1].copy(), g[:, 2].copy())
+    return run_closed_loop(scenario, law, n=n, duration_s=duration_s,
+                           control_dt_s=control_dt_s, seed=seed_arg)
 
 
 def figures(result, scenario, reference=None) -> dict:
@@ -83,10 +94,10 @@ def figures(result, scenario, reference=None) -> dict:
     else:
         nan = np.full(rel.shape[0], np.nan)
         out.update(compensation_ratio=nan, rms_tracking_error_mps=nan, max_abs_error_mps=nan)
-    if comp.any():
+    final = float(scenario.setpoint_mps)
+    if comp.any() and final != 0.0:  # a step of 0 has no overshoot or relative error
         t_on = t[comp][0]
         after = t >= t_on
-        final = float(scenario.setpoint_mps)
         out['overshoot_raw'] = M.overshoot_fraction(rel[:, after], 0.0, final)
         out['steady_state_error'] = M.steady_state_error(rel[:, after], final)
         if reference is not None:
@@ -97,15 +108,20 @@ def figures(result, scenario, reference=None) -> dict:
             out['settling_time_s'] = np.atleast_1d(
                 M.settling_time_s(t[trans], step, final, band=0.02, t_step_s=t_on))
     out['max_abs_output'] = np.max(np.abs(result.output), axis=-1)
+    # share of the compensating time at full spool opening (the winch at its capacity)
+    sat = np.abs(result.output[:, comp]) >= 0.999 if comp.any() else np.zeros((rel.shape[0], 1), bool)
+    out['saturated_fraction'] = np.mean(sat, axis=-1)
     out['max_output_step'] = np.max(np.abs(np.diff(result.output, axis=-1)), axis=-1)
     return out
 
 
-def evaluate(scenario, settings: dict | None = None, gains=None, duration_s=None, seed=0,
+def evaluate(scenario, settings: dict | None = None, gains=None, duration_s=None, seeds=0,
              step_response: bool = True) -> dict:
-    """figures() of a run, with the superposed setpoint-0 reference run when asked."""
-    res = run(scenario, settings, gains, duration_s, seed)
-    ref = run(scenario, settings, gains, duration_s, seed, setpoint_mps=0.0) if step_response else None
+    """figures() of a run, with the superposed setpoint-0 reference run when asked (and
+    the scenario has a setpoint step at all)."""
+    res = run(scenario, settings, gains, duration_s, seeds)
+    step_response = step_response and float(scenario.setpoint_mps) != 0.0
+    ref = run(scenario, settings, gains, duration_s, seeds, setpoint_mps=0.0) if step_response else None
     return figures(res, scenario, ref)
 
 

@@ -1,0 +1,197 @@
+#!/usr/bin/env python3
+"""Control-quality benchmark of the heave-compensation law on the plant core.
+
+  ./scripts/bench.sh control [--seeds 0 1 2] [--duration S] [--scenarios A B ...]
+                             [--ga-gains FILE] [--quick]
+
+For paper_case1, paper_case2, level5_lowering and the two JONSWAP seas, on the same
+sea realisations (seeds) for every variant:
+  pid      the configured gains of config/controller.yaml, feedforward off
+  pid_ff   the same gains with the crane-tip feedforward on
+  ga       GA-tuned gains (filled by the tuner: --ga-gains FILE or
+           runs/bench/control_ga_gains.json, JSON {scenario: [kp, ki, kd]} or
+           {scenario: {"kp":..,"ki":..,"kd":..}}, optionally "*" for all scenarios);
+           reported as not available when there is no such file
+Figures (hcs_controller.evaluation, i.e. hcs_common.metrics): compensation ratio,
+RMS tracking error, overshoot of the isolated setpoint step response and steady-state
+error (both n/a for a setpoint of 0), raw overshoot (waves included). Targets (issue 4):
+ratio >= 0.95 with the PID alone and >= 0.98 with feedforward in both paper cases,
+overshoot < 2 %. For the paper cases also `fixed_target`: the same runs with the supply
+vessel's motion set to 0, where the crane-tip feedforward cancels the whole disturbance
+(with a moving supply vessel it does not: see config/controller.yaml).
+Writes runs/bench/control.json and prints a table.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime as _dt
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hcs_controller.evaluation import evaluate, with_duration
+from hcs_controller.settings import settings_from_yaml
+from hcs_plant_sim.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+OUT = ROOT / 'runs' / 'bench' / 'control.json'
+GA_DEFAULT = ROOT / 'runs' / 'bench' / 'control_ga_gains.json'
+SCENARIOS = ('paper_case1', 'paper_case2', 'level5_lowering', 'jonswap_ss3', 'jonswap_ss4')
+PAPER = ('paper_case1', 'paper_case2')
+FIGURES = ('compensation_ratio', 'rms_tracking_error_mps', 'max_abs_error_mps', 'overshoot',
+           'overshoot_raw', 'steady_state_error', 'settling_time_s', 'max_abs_output',
+           'saturated_fraction')
+
+
+def _num(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def summarise(fig: dict) -> dict:
+    out = {}
+    for k in FIGURES:
+        if k not in fig:
+            out[k] = None
+            continue
+        v = np.asarray(fig[k], dtype=float)
+        out[k] = _num(np.mean(v)) if np.all(np.isfinite(v)) else None
+        out[k + '_per_seed'] = [_num(x) for x in v]
+    if fig.get('compensation_ratio') is not None:
+        out['compensation_ratio_min'] = _num(np.min(fig['compensation_ratio']))
+    return out
+
+
+def load_ga_gains(path: Path | None) -> tuple[dict, str]:
+    p = path or GA_DEFAULT
+    if not p.is_file():
+        return {}, f'no GA gains ({p} not found; the tuner fills it)'
+    data = json.loads(p.read_text())
+    out = {}
+    for name, g in data.items():
+        if isinstance(g, dict):
+            g = [g['kp'], g['ki'], g['kd']]
+        g = [float(x) for x in g]
+        if len(g) != 3 or not all(math.isfinite(x) and x >= 0 for x in g):
+            raise SystemExit(f'{p}: {name}: expected three finite gains >= 0, got {g}')
+        out[name] = g
+    return out, str(p)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--seeds', type=int, nargs='+', default=[0, 1, 2])
+    ap.add_argument('--duration', type=float, default=None, help='s (default: each scenario)')
+    ap.add_argument('--scenarios', nargs='+', default=list(SCENARIOS))
+    ap.add_argument('--ga-gains', type=Path, default=None)
+    ap.add_argument('--quick', action='store_true', help='60 s, seed 0 (development)')
+    a = ap.parse_args(argv)
+    if a.quick:
+        a.seeds, a.duration = [0], a.duration or 60.0
+    cfg = settings_from_yaml()
+    gains = [cfg['kp'], cfg['ki'], cfg['kd']]
+    ga, ga_source = load_ga_gains(a.ga_gains)
+    result = {
+        'generated_utc': _dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds'),
+        'seeds': a.seeds,
+        'duration_s': a.duration,
+        'configured_gains': {'kp': gains[0], 'ki': gains[1], 'kd': gains[2]},
+        'ga_gains_source': ga_source,
+        'definitions': {
+            'compensation_ratio': '1 - RMS(rel - setpoint) / RMS(crane_tip_vz - deck_vz), compensating, '
+                                  'after SETTLING_TIME_S (hcs_common.metrics)',
+            'overshoot': 'metrics.overshoot_fraction of the setpoint step response isolated by '
+                         'superposition (run minus the same run at setpoint 0), step transient window',
+            'overshoot_raw': 'metrics.overshoot_fraction of the raw relative velocity from compensation start',
+            'steady_state_error': 'metrics.steady_state_error, last 20 % of the raw relative velocity',
+        },
+        'targets': {'pid_compensation_ratio_min': 0.95, 'pid_ff_compensation_ratio_min': 0.98,
+                    'overshoot_max': 0.02, 'scenarios': list(PAPER)},
+        'scenarios': {},
+    }
+    t_all = time.monotonic()
+    for name in a.scenarios:
+        sc = load_scenario(name)
+        if a.duration:
+            sc = with_duration(sc, min(a.duration, sc.duration_s))
+        entry = {'duration_s': sc.duration_s, 'setpoint_mps': sc.setpoint_mps}
+        variants = [('pid', {'feedforward_enabled': False}, None),
+                    ('pid_ff', {'feedforward_enabled': True}, None)]
+        g = ga.get(name, ga.get('*'))
+        if g is not None:
+            variants.append(('ga', {'feedforward_enabled': False}, g))
+        else:
+            entry['ga'] = {'status': 'not available', 'reason': ga_source}
+        for label, settings, var_gains in variants:
+            t0 = time.monotonic()
+            fig = evaluate(sc, settings, gains=var_gains, seeds=a.seeds)
+            s = summarise(fig)
+            s['gains'] = var_gains or gains
+            s['wall_s'] = round(time.monotonic() - t0, 2)
+            entry[label] = s
+            print(f'  {name:16s} {label:7s} ratio {s["compensation_ratio"]!s:.6} ({s["wall_s"]} s)',
+                  file=sys.stderr, flush=True)
+        if name in PAPER:
+            # the feedforward's own assumption: a target that does not move (e.g. landing on
+            # a fixed structure). Same sea and seeds, the supply vessel's RAOs set to 0.
+            fixed = dataclasses.replace(sc, vessels={**sc.vessels, 'target': {
+                d: {'gain': 0.0} for d in ('surge', 'sway', 'heave', 'roll', 'pitch', 'yaw')}})
+            entry['fixed_target'] = {}
+            for label, settings in (('pid', {'feedforward_enabled': False}),
+                                    ('pid_ff', {'feedforward_enabled': True})):
+                fig = evaluate(fixed, settings, seeds=a.seeds, step_response=False)
+                entry['fixed_target'][label] = {
+                    'compensation_ratio': _num(np.mean(fig['compensation_ratio'])),
+                    'rms_tracking_error_mps': _num(np.mean(fig['rms_tracking_error_mps']))}
+        result['scenarios'][name] = entry
+    met = {}
+    for name in PAPER:
+        e = result['scenarios'].get(name)
+        if not e:
+            continue
+        met[name] = {
+            'pid_ratio>=0.95': bool((e['pid']['compensation_ratio_min'] or -1) >= 0.95),
+            'pid_ff_ratio>=0.98': bool((e['pid_ff']['compensation_ratio_min'] or -1) >= 0.98),
+            'pid_overshoot<2%': bool(e['pid']['overshoot'] is not None and e['pid']['overshoot'] < 0.02),
+        }
+    result['targets_met'] = met
+    result['wall_s'] = round(time.monotonic() - t_all, 1)
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text(json.dumps(result, indent=2))
+
+    def pct(x):
+        return '   n/a' if x is None else f'{100 * x:5.2f}%'
+
+    def f4(x):
+        return '   n/a' if x is None else f'{x:6.4f}'
+    print(f'control quality, seeds {a.seeds}, gains kp={gains[0]:g} ki={gains[1]:g} kd={gains[2]:g}'
+          f' (config/controller.yaml)')
+    print(f'{"scenario":16s} {"variant":7s} {"ratio":>6s} {"min":>6s} {"rms m/s":>8s} {"oversh":>7s}'
+          f' {"os raw":>7s} {"sse":>7s} {"sat":>6s}')
+    for name, e in result['scenarios'].items():
+        for label in ('pid', 'pid_ff', 'ga'):
+            s = e.get(label)
+            if not s or 'compensation_ratio' not in s:
+                print(f'{name:16s} {label:7s} {"not available":>20s}')
+                continue
+            print(f'{name:16s} {label:7s} {f4(s["compensation_ratio"])} {f4(s["compensation_ratio_min"])}'
+                  f' {f4(s["rms_tracking_error_mps"]):>8s} {pct(s["overshoot"]):>7s}'
+                  f' {pct(s["overshoot_raw"]):>7s} {pct(s["steady_state_error"]):>7s}'
+                  f' {pct(s["saturated_fraction"]):>6s}')
+    for name, e in result['scenarios'].items():
+        ft = e.get('fixed_target')
+        if ft:
+            print(f'{name:16s} fixed target (supply vessel still): ratio pid {f4(ft["pid"]["compensation_ratio"])}'
+                  f', pid_ff {f4(ft["pid_ff"]["compensation_ratio"])}')
+    print('targets (paper cases):', json.dumps(met))
+    print(f'wrote {OUT.relative_to(ROOT)} in {result["wall_s"]} s')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
