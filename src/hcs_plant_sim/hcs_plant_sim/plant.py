@@ -231,6 +231,7 @@ class BatchPlant:
         self.vg = np.full(n, hyd.accumulator_gas_volume(p_init, self.v0, self.p0, self.n_poly))
         self.ps = np.full(n, p_init)
         self.brake = np.ones(n, dtype=bool)
+        self._brake_any = True
         self._owned = False
         self.brake_slipping = np.zeros(n, dtype=bool)
         self.tension = np.full(n, self.m * self.g)
@@ -239,6 +240,7 @@ class BatchPlant:
     def set_brake(self, engaged):
         """Engage (True) or release (False) the drum brake, scalar or (N,) bool."""
         self.brake = np.broadcast_to(np.asarray(engaged, dtype=bool), (self.n,)).copy()
+        self._brake_any = bool(self.brake.any())
 
     def finite(self) -> np.ndarray:
         """(N,) True where the whole state is finite."""
@@ -258,6 +260,7 @@ class BatchPlant:
             else:
                 setattr(self, k, np.array(v, dtype=bool if k == 'brake' else float))
         self._owned = False
+        self._brake_any = bool(self.brake.any())
         self._kin = self.points.evaluate_pv(self.t_s)
         self._cache_t = None
 
@@ -397,6 +400,7 @@ class BatchPlant:
         self._kin = kin1
 
     def _substep(self, cmd, h, zoh):
+        """One implicit step of every plant, arrays (N,) (see the module docstring)."""
         a = 0.5 * h
         m, g = self.m, self.g
         kin1 = self.points.evaluate_pv(self.t_s + h)
@@ -407,30 +411,33 @@ class BatchPlant:
         va_mid = mid[1].T
         P, V = self.P, self.V
         D = P - a_mid                                     # (3, N) tip -> payload
-        d = np.sqrt(np.einsum('ij,ij->j', D, D))
-        e = D / d
-        ez = e[2]
+        dx, dy, dz = D
+        d = np.sqrt(dx * dx + dy * dy + dz * dz)
+        e = D * (1.0 / d)
+        ex, ey, ez = e
         L, u, p = self.L, self.u, self.p
-        ve = np.einsum('ij,ij->j', e, V)                  # e.V
+        vx, vy, vz = V
+        ve = ex * vx + ey * vy + ez * vz                  # e.V
         if self._shared:
-            vae = va_mid[:, 0] @ e
+            vt = va_mid[:, 0]
+            vae = ex * vt[0] + ey * vt[1] + ez * vt[2]
         else:
-            vae = np.einsum('ij,ij->j', e, va_mid)
+            vae = ex * va_mid[0] + ey * va_mid[1] + ez * va_mid[2]
         k = self.ea / L
         c = self.eta * k
         t_raw = k * (d - L) + c * (ve - vae - u)
-        taut = t_raw > 0.0
-        if taut.all():
+        if (t_raw > 0.0).all():
             T = t_raw
         else:
+            taut = t_raw > 0.0
             T = np.where(taut, t_raw, 0.0)
             k = np.where(taut, k, 0.0)
             c = np.where(taut, c, 0.0)
         # brake: ideal lock up to its capacity, else slipping with its (dynamic) friction
-        brake = self.brake
         f_s, f_d = self.f_s, self.f_d
         c_r, c_h = self.c_r, self.c_h
-        if brake.any():
+        if self._brake_any:
+            brake = self.brake
             held = np.abs(T - c_r * p) <= self.brake_cap
             locked = brake & held
             slip = brake & ~held
@@ -445,19 +452,33 @@ class BatchPlant:
         # friction eq. (11)-(12) and its slope
         if not (self.f_s or np.any(f_s)):
             ff, dff = 0.0, 0.0
-        elif np.all(np.abs(u) > self.v_d):
+        elif np.abs(u).min() > self.v_d:
             ff, dff = -f_d * np.sign(u), 0.0          # eq. (12), sliding branch
         else:
             ff, dff = hyd.stribeck_mu(u, f_s, f_d, self.v_s, self.v_d)
-        # servo valve (exact ZOH) and orifice flow at the mean spool position
-        xn, vn = zoh.step(self.xs, self.vs, cmd)
-        xm = 0.5 * (self.xs + xn)
-        q, kc = hyd.orifice_flow(xm, p, self.ps, self.k_v, self.p_bv, self.p_lam)
+        # servo valve (exact ZOH, hydraulics.ValveZoh) and orifice flow at the mean spool
+        ph, gm = zoh.phi, zoh.gam
+        xs = self.xs
+        xn = ph[0, 0] * xs + ph[0, 1] * self.vs + gm[0] * cmd
+        vn = ph[1, 0] * xs + ph[1, 1] * self.vs + gm[1] * cmd
+        if np.abs(xn).max() > 1.0:
+            hit = np.abs(xn) > 1.0
+            xn = np.minimum(np.maximum(xn, -1.0), 1.0)
+            vn = np.where(hit, 0.0, vn)
+        xm = (xs + xn) * 0.5
+        # orifice law (hydraulics.orifice_flow, inlined)
+        ps = self.ps
+        dpv = np.maximum(np.where(xm >= 0.0, ps - p, ps + p - self.p_bv), 0.0)
+        p_lam = self.p_lam
+        sq = np.sqrt(np.maximum(dpv, p_lam))
+        kx = self.k_v * xm
+        q = kx * dpv / sq
+        kc = np.abs(kx) * np.where(dpv < p_lam, 1.0, 0.5) / sq
         # explicit increments h f(t + h/2, y)
         r_u = (h * i_m) * (T - c_r * p - self.b_r * u + ff)
         r_p = (h / c_h) * (q + c_r * u - self.c_s * p)
         r_l = h * u
-        tm = T / m
+        tm = T * (1.0 / m)
         r_pe = h * ve
         r_ve = -h * (tm + g * ez)
         # --- axial subsystem (closed-form solution of (I - a J) D = r)
@@ -476,7 +497,7 @@ class BatchPlant:
         # --- transverse subsystem (geometric stiffness T/d)
         q_t = a * tm / d
         # r_V_perp = h*(0,0,-g) - (e.h*(0,0,-g)) e ;  r_P_perp = h V - r_pe e
-        rv = (h * g) * ez * e
+        rv = ((h * g) * ez) * e
         rv[2] -= h * g
         rp = h * V - r_pe * e
         dv = (rv - q_t * rp) / (1.0 + a * q_t)
@@ -487,7 +508,7 @@ class BatchPlant:
         self.p = p + dp
         self.xs, self.vs = xn, vn
         # supply: accumulator gas volume (explicit), pump compensator
-        qp = self.q_pump * np.minimum(np.maximum((self.p_cut - self.ps) * (1.0 / self.p_band), 0.0), 1.0)
+        qp = self.q_pump * np.minimum(np.maximum((self.p_cut - ps) * (1.0 / self.p_band), 0.0), 1.0)
         vg = np.minimum(self.vg + h * (np.abs(q) - qp), self.v0)
         self.vg = vg
         self.ps = self.p0 * (self.v0 / vg) ** self.n_poly
@@ -495,25 +516,34 @@ class BatchPlant:
         self._kin = kin1
 
     # ------------------------------------------------------------------ outputs
+    def _cp(self, x):
+        # the array path never mutates a state array after the step that made it, so
+        # views are safe snapshots; the N = 1 float path writes in place: copy there
+        return x.copy() if self.n == 1 else x
+
     def _outputs(self):
         if self._cache_t == self.t_s:
             return self._cache
         n = self.n
-        pos, vel = self._kin
-        if pos.shape[0] != n:
-            pos, vel = (np.broadcast_to(x, (n, x.shape[1])) for x in (pos, vel))
-        ix = self.points.index
-        D = self.P - pos.T[self._tip_rows]
-        d = np.sqrt(np.einsum('ij,ij->j', D, D))
-        e = D / d
-        sdot = np.einsum('ij,ij->j', e, self.V - vel.T[self._tip_rows]) - self.u
+        kin = self._kin
+        # tension and swing angles from the state and the tip (channels 0..2)
+        tip = kin[0, :, 0:3].T
+        vtip = kin[1, :, 0:3].T
+        P, V = self.P, self.V
+        dx, dy, dz = P[0] - tip[0], P[1] - tip[1], P[2] - tip[2]
+        d = np.sqrt(dx * dx + dy * dy + dz * dz)
+        sdot = (dx * (V[0] - vtip[0]) + dy * (V[1] - vtip[1]) + dz * (V[2] - vtip[2])) / d - self.u
         k = self.ea / self.L
         tension = np.maximum(k * (d - self.L) + self.eta * k * sdot, 0.0)
+        if kin.shape[1] != n:
+            full = np.empty((2, n, kin.shape[2]))
+            full[:] = kin
+            kin = full
         out = {
-            'pos': pos, 'vel': vel, 'ix': ix, 'd': d,
+            'pos': kin[0], 'vel': kin[1], 'ix': self.points.index, 'd': d,
             'tension': tension,
-            'alpha': np.arccos(np.clip(e[0], -1.0, 1.0)),
-            'beta': np.arctan2(-D[2], D[1]),
+            'alpha': np.arccos(np.minimum(np.maximum(dx / d, -1.0), 1.0)),
+            'beta': np.arctan2(-dz, dy),
         }
         self._cache, self._cache_t = out, self.t_s
         return out
@@ -523,22 +553,23 @@ class BatchPlant:
         o = self._outputs()
         pos, vel, ix = o['pos'], o['vel'], o['ix']
         deck_vz = vel[:, ix['deck_z']]
+        cp = self._cp
         return {
-            'wave_elevation_m': pos[:, ix['wave']].copy(),
-            'crane_tip_z_m': pos[:, ix['tip_z']].copy(),
-            'crane_tip_vz_mps': vel[:, ix['tip_z']].copy(),
-            'target_deck_z_m': pos[:, ix['deck_z']].copy(),
-            'target_deck_vz_mps': deck_vz.copy(),
-            'payload_z_m': self.P[2].copy(),
-            'payload_vz_mps': self.V[2].copy(),
+            'wave_elevation_m': cp(pos[:, ix['wave']]),
+            'crane_tip_z_m': cp(pos[:, ix['tip_z']]),
+            'crane_tip_vz_mps': cp(vel[:, ix['tip_z']]),
+            'target_deck_z_m': cp(pos[:, ix['deck_z']]),
+            'target_deck_vz_mps': cp(deck_vz),
+            'payload_z_m': cp(self.P[2]),
+            'payload_vz_mps': cp(self.V[2]),
             'relative_velocity_mps': self.V[2] - deck_vz,
-            'rope_length_m': self.L.copy(),
-            'rope_speed_mps': self.u.copy(),
+            'rope_length_m': cp(self.L),
+            'rope_speed_mps': cp(self.u),
             'swing_alpha_rad': o['alpha'],
             'swing_beta_rad': o['beta'],
-            'load_pressure_pa': self.p.copy(),
+            'load_pressure_pa': cp(self.p),
             'rope_tension_n': o['tension'],
-            'spool_position': self.xs.copy(),
+            'spool_position': cp(self.xs),
             'rope_slack': o['tension'] <= self.slack_n,
             'sim_time_s': np.full(self.n, self.t_s),
         }
@@ -548,30 +579,35 @@ class BatchPlant:
         o = self._outputs()
         pos, vel, ix = o['pos'], o['vel'], o['ix']
         deck_vz = vel[:, ix['deck_z']]
+        cp = self._cp
         acc = o.get('acc')
         if acc is None:
             (acc,) = self.points.evaluate(self.t_s, (2,))
-            acc = o['acc'] = np.broadcast_to(acc, pos.shape)
+            if acc.shape[0] != pos.shape[0]:
+                full = np.empty(pos.shape)
+                full[:] = acc
+                acc = full
+            o['acc'] = acc
         return {
             'heave_m': pos[:, ix['mru_z']] - self._mru_z0,
-            'heave_rate_mps': vel[:, ix['mru_z']].copy(),
-            'heave_accel_mps2': acc[:, ix['mru_z']].copy(),
-            'roll_rad': pos[:, ix['roll']].copy(),
-            'pitch_rad': pos[:, ix['pitch']].copy(),
-            'yaw_rad': pos[:, ix['yaw']].copy(),
-            'roll_rate_radps': vel[:, ix['roll']].copy(),
-            'pitch_rate_radps': vel[:, ix['pitch']].copy(),
-            'yaw_rate_radps': vel[:, ix['yaw']].copy(),
+            'heave_rate_mps': cp(vel[:, ix['mru_z']]),
+            'heave_accel_mps2': cp(acc[:, ix['mru_z']]),
+            'roll_rad': cp(pos[:, ix['roll']]),
+            'pitch_rad': cp(pos[:, ix['pitch']]),
+            'yaw_rad': cp(pos[:, ix['yaw']]),
+            'roll_rate_radps': cp(vel[:, ix['roll']]),
+            'pitch_rate_radps': cp(vel[:, ix['pitch']]),
+            'yaw_rate_radps': cp(vel[:, ix['yaw']]),
             'relative_velocity_mps': self.V[2] - deck_vz,
             'relative_distance_m': np.maximum(self.P[2] - pos[:, ix['deck_z']], 0.0),
-            'rope_length_m': self.L.copy(),
-            'rope_speed_mps': self.u.copy(),
+            'rope_length_m': cp(self.L),
+            'rope_speed_mps': cp(self.u),
             'drum_speed_radps': self.u / self.r_d,
-            'load_pressure_pa': self.p.copy(),
-            'supply_pressure_pa': self.ps.copy(),
-            'accumulator_pressure_pa': self.ps.copy(),
-            'spool_position': self.xs.copy(),
-            'brake_engaged': self.brake.copy(),
+            'load_pressure_pa': cp(self.p),
+            'supply_pressure_pa': cp(self.ps),
+            'accumulator_pressure_pa': cp(self.ps),
+            'spool_position': cp(self.xs),
+            'brake_engaged': cp(self.brake),
         }
 
     def mechanical_energy(self) -> np.ndarray:
