@@ -28,3 +28,4 @@ plant_sim:
     mru_settling_s: 0.0            # status bit1 (settling) during the first seconds
     relvel_noise_mps: 0.0          # relative-velocity sensor noise (std)
     pressure_noise_pa: 0.0
+    fault_inject_nan_at_s: -1.0    # test hook: state made NaN at this sim time (< 0 = off)

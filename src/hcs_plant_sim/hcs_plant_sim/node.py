@@ -59,6 +59,8 @@ PARAMS = [
     ParamSpec('mru_settling_s', 'double', 'MRU settling bit duration', min=0.0, max=3600.0, read_only=True),
     ParamSpec('relvel_noise_mps', 'double', 'relative velocity noise (std)', min=0.0, max=1.0, read_only=True),
     ParamSpec('pressure_noise_pa', 'double', 'load pressure noise (std)', min=0.0, max=1.0e7, read_only=True),
+    ParamSpec('fault_inject_nan_at_s', 'double', 'test hook: make the state NaN at this sim time (< 0 = off)',
+              min=-1.0, read_only=True),
 ]
 
 
@@ -129,6 +131,8 @@ class PlantSimNode(Node):
                 plant.set_brake(brake)
                 plant.step(cmd, dt)
                 sim_t = plant.t_s
+                if 0.0 <= p['fault_inject_nan_at_s'] <= sim_t:
+                    plant.P[2, 0] = float('nan')      # fault injection (tests)
                 self.steps += 1
                 if not plant.finite()[0]:
                     self._set_fault('non-finite plant state at t = %.3f s' % sim_t)

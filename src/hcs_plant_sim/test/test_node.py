@@ -3,6 +3,7 @@ in (spool follows, bad frames counted, watchdog), /hcs/sim/truth consistent, cle
 SIGINT exit."""
 from __future__ import annotations
 
+import math
 import os
 import threading
 import time
@@ -28,7 +29,7 @@ class TruthProbe:
         self.ctx = rclpy.Context()
         rclpy.init(context=self.ctx, domain_id=domain_id)
         self.node = rclpy.create_node('plant_probe', context=self.ctx)
-        self.truth, self.diag = [], {}
+        self.truth, self.diag, self.level, self.message = [], {}, None, ''
         self.node.create_subscription(PlantTruth, '/hcs/sim/truth', self.truth.append, 100)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 10)
         self.ex = SingleThreadedExecutor(context=self.ctx)
@@ -46,6 +47,8 @@ class TruthProbe:
         for st in arr.status:
             if st.name == 'plant_sim':
                 self.diag = {kv.key: kv.value for kv in st.values}
+                self.level = st.level[0] if isinstance(st.level, bytes) else st.level
+                self.message = st.message
 
     def close(self):
         self.ex.shutdown(timeout_sec=1.0)
@@ -121,3 +124,25 @@ def test_plant_sim_node(tmp_path):
         codes = g.stop_all()
         g.domain.release()
     assert codes.get('plant_sim') == 0, codes
+
+
+def test_non_finite_state_reports_fault_and_stops_truth(tmp_path):
+    g = Graph(tmp_path)
+    probe = None
+    try:
+        g.start_can()
+        g.start('hcs_plant_sim', 'plant_sim', 'plant_sim.yaml', can=True,
+                params={'fault_inject_nan_at_s': 3.0})
+        probe = TruthProbe(g.domain.domain_id)
+        wait(lambda: probe.diag.get('sim_time_s'), 30.0, 'diagnostics')
+        wait(lambda: probe.level == 2, 30.0, 'FAULT on /diagnostics')
+        assert probe.truth
+        # truth stops at the fault (the state went NaN at 3.0 s): nothing later, no NaN
+        assert max(m.sim_time_s for m in probe.truth) <= 3.0 + 0.0011
+        assert all(math.isfinite(m.payload_z_m) for m in probe.truth)
+        assert 'FAULT' in probe.message
+    finally:
+        if probe is not None:
+            probe.close()
+        g.stop_all()
+        g.domain.release()
