@@ -12,3 +12,4 @@ servo_driver:
     # no /hcs/servo/command for 10 control periods at 200 Hz -> spool 0, brake engaged
     watchdog_timeout_s: 0.05
     watchdog_resend_period_s: 0.01  # safe frames at 100 Hz while tripped
+    in_process_commands: false  # single_process only (see config/single_process.yaml)

@@ -6,3 +6,8 @@
   ros__parameters:
     can_interface: remote
     can_channel: ws://127.0.0.1:54001/
+servo_driver:
+  ros__parameters:
+    # the controller's commands reach the servo driver by a direct call in this process
+    # (the ServoCommand is still published on /hcs/servo/command for everyone else)
+    in_process_commands: true

@@ -174,8 +174,14 @@ def test_non_finite_measurement_faults(rig):
     """A NaN cannot be encoded in a frame (by design), so it enters on the ROS side."""
     rig.compensate()
     t0 = time.monotonic()
-    rig.probe.publish_winch(relative_velocity_mps=math.nan, rope_length_m=30.0, valid=True,
-                            supply_pressure_pa=2e7, load_pressure_pa=5e6)
+    # the controller keeps only the newest sample (depth 1), and the real driver keeps
+    # publishing: repeat the bad sample until it is the one taken
+    for _ in range(50):
+        rig.probe.publish_winch(relative_velocity_mps=math.nan, rope_length_m=30.0, valid=True,
+                                supply_pressure_pa=2e7, load_pressure_pa=5e6)
+        if rig.recorder.wait_for(lambda d: d.signals['Servo_Mode'] == MODE_ENUM['FAULT'], 0.01,
+                                 since=t0):
+            break
     rig.wait_safe_zero(t0, 'NaN measurement', {MODE_ENUM['FAULT']})
     Probe.wait(lambda: rig.mode() == 'FAULT' and 'NON_FINITE' in rig.status().faults, 5.0,
                'FAULT with NON_FINITE')

@@ -45,8 +45,10 @@ class DeviceEmulator:
         self.sent = {k: 0 for k in DEFAULT_VALUES}
         self.send_errors = 0
         self.last_error = ''
-        # (name, send time) of the trigger frame, for latency pairing
+        # called after each periodic frame: on_sent(name, t_send, sequence number)
         self.on_sent = None
+        # per frame name: fn(sequence number) -> signal values for that frame
+        self.generators: dict = {}
 
     def set(self, name: str, status: int | None = None, **signals):
         with self._lock:
@@ -57,6 +59,9 @@ class DeviceEmulator:
     def send(self, name: str) -> float | None:
         """Send one frame now; returns the monotonic send time (None on error)."""
         with self._lock:
+            gen = self.generators.get(name)
+            if gen is not None:
+                self.values[name].update(gen(self.sent[name]))
             if name not in self.frozen_counter:
                 self._counter[name] = (self._counter[name] + 1) & 0xF
             msg = self.codec.make_message(name, self.values[name], counter=self._counter[name],
@@ -104,9 +109,10 @@ class DeviceEmulator:
                         nxt[n] = now + periods[n]
                     if n in self.silent:
                         continue
+                    seq = self.sent[n]
                     t = self.send(n)
                     if t is not None and self.on_sent is not None:
-                        self.on_sent(n, t)
+                        self.on_sent(n, t, seq)
             wait = min(nxt.values()) - time.monotonic()
             if wait > 0:
                 self._stop.wait(wait)

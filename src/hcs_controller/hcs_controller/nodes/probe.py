@@ -18,7 +18,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 
 class Probe:
-    def __init__(self, domain_id: int, name: str = 'hcs_probe', keep: int = 20000):
+    ALL = ('status', 'winch', 'mru', 'estop', 'commands', 'diagnostics')
+
+    def __init__(self, domain_id: int, name: str = 'hcs_probe', keep: int = 20000,
+                 topics: tuple = ALL):
         os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
@@ -32,13 +35,16 @@ class Probe:
         self.diagnostics: dict = {}                   # status name -> (level, message, {k: v})
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         be = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.diag_times: dict = {}                    # status name -> t_monotonic received
         n = self.node
-        n.create_subscription(ControllerStatus, '/hcs/controller/status', self._keep(self.status), be)
-        n.create_subscription(WinchState, '/hcs/winch/state', self._keep(self.winch), be)
-        n.create_subscription(MruMotion, '/hcs/mru/motion', self._keep(self.mru), be)
-        n.create_subscription(EStop, '/hcs/safety/estop', self._keep(self.estop), be)
-        n.create_subscription(ServoCommand, '/hcs/servo/command', self._keep(self.commands), be)
-        n.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, qos)
+        subs = {'status': (ControllerStatus, '/hcs/controller/status', self._keep(self.status), be),
+                'winch': (WinchState, '/hcs/winch/state', self._keep(self.winch), be),
+                'mru': (MruMotion, '/hcs/mru/motion', self._keep(self.mru), be),
+                'estop': (EStop, '/hcs/safety/estop', self._keep(self.estop), be),
+                'commands': (ServoCommand, '/hcs/servo/command', self._keep(self.commands), be),
+                'diagnostics': (DiagnosticArray, '/diagnostics', self._on_diag, qos)}
+        for key in topics:
+            n.create_subscription(*subs[key])
         self.cmd_pub = n.create_publisher(ServoCommand, '/hcs/servo/command', qos)
         self.winch_pub = n.create_publisher(WinchState, '/hcs/winch/state', qos)
         self.set_mode_client = n.create_client(SetMode, '/hcs/controller/set_mode')
@@ -59,8 +65,10 @@ class Probe:
         return cb
 
     def _on_diag(self, arr):
+        now = time.monotonic()
         with self._lock:
             for st in arr.status:
+                self.diag_times[st.name] = now
                 self.diagnostics[st.name] = (st.level[0] if isinstance(st.level, bytes) else st.level,
                                              st.message, {kv.key: kv.value for kv in st.values})
 

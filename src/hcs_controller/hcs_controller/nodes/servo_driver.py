@@ -28,6 +28,10 @@ PARAMS = [
     ParamSpec('watchdog_resend_period_s', 'double',
               'period of the safe frames while the watchdog is tripped', min=0.001, max=10.0,
               read_only=True),
+    ParamSpec('in_process_commands', 'bool',
+              'single_process only: take the commands of the controller in the same process by '
+              'a direct call instead of the topic (one DDS hop less); ignored by servo_driver',
+              read_only=True),
 ]
 
 # Best effort + depth 1: matches any publisher, and only the newest command matters.
@@ -49,7 +53,7 @@ class ServoDriver(CanDriverNode):
         self.amp = {}
         self.amp_frames = 0
         self._reported_trips = 0
-        self._wd_wake = threading.Event()
+        self.in_process = False
         self.sub = self.create_subscription(ServoCommand, '/hcs/servo/command', self._on_command,
                                             CMD_QOS)
         self._wd_thread = threading.Thread(target=self._watchdog_loop, name='servo-watchdog',
@@ -67,6 +71,18 @@ class ServoDriver(CanDriverNode):
         msg = can.Message(arbitration_id=self._cmd_id, is_extended_id=False, data=data)
         if not self.bus.send(msg):
             self.send_failures += 1
+
+    def take_commands_in_process(self) -> None:
+        """single_process: commands come by direct calls of on_command(); the topic
+        subscription goes, so no command is executed twice."""
+        if self.sub is not None:
+            self.destroy_subscription(self.sub)
+            self.sub = None
+        self.in_process = True
+
+    def on_command(self, msg: ServoCommand):
+        """Thread-safe: send the SERVO_CMD frame for one command now."""
+        self._on_command(msg)
 
     def _on_command(self, msg: ServoCommand):
         with self._lock:
@@ -103,7 +119,7 @@ class ServoDriver(CanDriverNode):
     def extra_diagnostics(self):
         st = self.core.stats()
         st.update(encode_errors=self.encode_errors, send_failures=self.send_failures,
-                  amp_status_frames=self.amp_frames)
+                  amp_status_frames=self.amp_frames, in_process_commands=self.in_process)
         st.update(self.amp)
         if self.core.tripped:
             return ERROR, 'servo watchdog tripped: no command, spool 0 sent', st

@@ -4,7 +4,9 @@ executor (lowest frame-in to frame-out latency; the separate executables stay).
 Parameters: each node reads its own section of config/<node>.yaml (controller,
 mru_driver, winch_sensor_driver, servo_driver), which this executable loads first;
 config/single_process.yaml (or any --params-file / -p given on the command line)
-comes after them and overrides. Executor: SingleThreadedExecutor (rclpy's
+comes after them and overrides. With the servo driver's `in_process_commands`
+(true in single_process.yaml) the controller's commands reach the servo driver by a
+direct call (still published on /hcs/servo/command). Executor: SingleThreadedExecutor (rclpy's
 experimental EventsExecutor was tried: the controller's steady-clock timer did not
 fire under it and SIGINT did not end the spin, Jazzy rclpy 7.1.5).
 """
@@ -49,6 +51,40 @@ def with_node_yamls(argv: list[str]) -> list[str]:
     return argv + ['--ros-args'] + files
 
 
+class _CommandTee:
+    """Stands in for the controller's ServoCommand publisher: hands each command to
+    the servo driver in this process first (the CAN frame leaves without a DDS hop or
+    a second executor wake-up), then publishes it as before."""
+
+    def __init__(self, publisher, direct):
+        self._publisher = publisher
+        self._direct = direct
+
+    def publish(self, msg):
+        self._direct(msg)
+        self._publisher.publish(msg)
+
+    def __getattr__(self, name):
+        return getattr(self._publisher, name)
+
+
+def wire_in_process(nodes) -> bool:
+    """Connect controller -> servo driver directly when the servo driver's
+    in_process_commands is true; False (topic path kept) when not possible."""
+    ctrl = next((n for n in nodes if n.get_name() == 'controller'), None)
+    servo = next((n for n in nodes if isinstance(n, ServoDriver)), None)
+    if ctrl is None or servo is None or not servo.params.get('in_process_commands'):
+        return False
+    pub = getattr(ctrl, 'cmd_pub', None)
+    if pub is None or not hasattr(pub, 'publish'):
+        servo.get_logger().warning('controller has no cmd_pub: servo commands via the topic')
+        return False
+    ctrl.cmd_pub = _CommandTee(pub, servo.on_command)
+    servo.take_commands_in_process()
+    servo.get_logger().info('servo commands from the controller in this process (direct call)')
+    return True
+
+
 def main(args=None):
     argv = list(sys.argv if args is None else args)
     try:
@@ -56,8 +92,19 @@ def main(args=None):
     except ValueError as exc:
         print(f'[hcs] configuration error: {exc}', file=sys.stderr, flush=True)
         return 2
-    return run_nodes([controller_factory, MruDriver, WinchSensorDriver, ServoDriver], args=argv,
-                     executor_cls=SingleThreadedExecutor)
+    made = []
+
+    def keep(factory):
+        def make():
+            node = factory()
+            made.append(node)
+            if len(made) == 4:
+                wire_in_process(made)
+            return node
+        return make
+    return run_nodes([keep(f) for f in (controller_factory, MruDriver, WinchSensorDriver,
+                                        ServoDriver)],
+                     args=argv, executor_cls=SingleThreadedExecutor)
 
 
 if __name__ == '__main__':

@@ -1,0 +1,307 @@
+#!/usr/bin/env python3
+"""Loop benchmark: latency from a sensor CAN frame (WINCH_RELVEL) entering the bus to
+the SERVO_CMD frame computed from it leaving the bus.
+
+  ./scripts/bench.sh loop [--duration 60] [--rates 200 500] [--topologies separate single_process]
+
+For each topology (`separate`: controller, mru_driver, winch_sensor_driver and
+servo_driver as four processes; `single_process`: the same four nodes in one process
+on one executor) and each loop rate, a fresh graph on a python-can-remote bus
+(127.0.0.1). This process plays the devices: WINCH_RELVEL at the loop rate (the
+measurement the controller steps on, trigger = measurement), WINCH_ENCODER and
+WINCH_PRESSURE at the loop rate, MRU frames (see below); another bus client records
+SERVO_CMD frames. Both ends are timestamped with time.monotonic() in this process:
+t_in just before the WINCH_RELVEL frame is handed to the bus, t_out when the
+SERVO_CMD frame arrives from it.
+
+Pairing is exact, not "the next frame after": for the run the controller uses
+kp = 1, ki = kd = 0, setpoint 0, no rate limit, so its spool command is -measurement;
+frame i carries relative velocity (i mod 400 - 200) * 1e-4 m/s and the SERVO_CMD
+value names the frame it was computed from (first response per frame counts;
+frames without a response are reported as `unanswered`). The gains do not change
+the path being timed.
+
+MRU frames come at min(rate, 200) Hz with the controller's MRU watchdog at 3 MRU
+periods; everything else is config/*.yaml. A HOLD (input timeout on this loaded
+machine) during the window is re-armed at once and counted (`rearms_after_hold`).
+
+`missed`: growth of the controller's missed_periods (ControllerStatus field, read
+from its /diagnostics, which carries the same counter, between the first reports
+after the window's start and end) -- the controller counts a period in which no
+measurement-triggered step happened while ARMED/COMPENSATING.
+`baseline_can_rtt`: in the same run, with the graph and the device traffic still
+running, a raw frame round trip on the same bus: this process sends an ID the DBC
+does not use, an echo process (one python-can-remote client, as a driver is) sends
+it straight back.
+
+Writes runs/bench/loop.json and prints a table.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import threading
+import time
+from pathlib import Path
+
+import can
+import numpy as np
+
+from hcs_common.can_codec import CanCodec
+from hcs_common.graph import Graph, repo_root
+from hcs_controller.drivers.device_sim import DeviceEmulator, FrameRecorder
+from hcs_controller.drivers.servo import MODE_ENUM, STATUS_WATCHDOG
+
+ROOT = repo_root()
+OUT = ROOT / 'runs' / 'bench' / 'loop.json'
+LOGS = ROOT / 'runs' / 'bench' / 'loop_logs'
+CODES = 400
+STEP_MPS = 1e-4
+ECHO_ID_OUT, ECHO_ID_BACK = 0x7F0, 0x7F1
+COMPENSATING = MODE_ENUM['COMPENSATING']
+TARGETS = {'200': {'separate_p99_ms': 2.0, 'single_process_p99_ms': 1.0, 'missed': 0}}
+
+ECHO = r'''
+import sys, can
+bus = can.Bus(interface='remote', channel=sys.argv[1])
+while True:
+    m = bus.recv(1.0)
+    if m is not None and m.arbitration_id == 0x7F0 and not m.is_extended_id:
+        bus.send(can.Message(arbitration_id=0x7F1, is_extended_id=False, data=m.data))
+'''
+
+
+def code_value(seq: int) -> float:
+    return ((seq % CODES) - CODES // 2) * STEP_MPS
+
+
+def mru_rate(rate_hz: float) -> float:
+    return min(float(rate_hz), 200.0)  # the DBC's MRU: 100-200 Hz
+
+
+def controller_params(rate_hz: float) -> dict:
+    # MRU watchdog: 3 MRU periods (the controller default is 3 loop periods, shorter than
+    # the MRU's own period at 500 Hz); the sensor watchdog keeps its default, 3 loop periods
+    return {'loop_rate_hz': float(rate_hz), 'kp': 1.0, 'ki': 0.0, 'kd': 0.0,
+            'antiwindup': 'none', 'max_output_step': 2.0, 'setpoint_mps': 0.0,
+            'setpoint_ramp_mps2': 100.0, 'feedforward_enabled': False,
+            'mru_timeout_s': round(3.0 / mru_rate(rate_hz), 6) if rate_hz else 0.0}
+
+
+def stats_ms(x) -> dict:
+    a = np.asarray(x, float) * 1e3
+    if a.size == 0:
+        return {'p50_ms': None, 'p99_ms': None, 'max_ms': None, 'n': 0}
+    return {'p50_ms': round(float(np.percentile(a, 50)), 3),
+            'p99_ms': round(float(np.percentile(a, 99)), 3),
+            'max_ms': round(float(a.max()), 3), 'n': int(a.size)}
+
+
+def wait(pred, timeout_s, what):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if pred():
+            return
+        time.sleep(0.05)
+    raise TimeoutError(f'timed out waiting for {what}')
+
+
+def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> dict:
+    from hcs_controller.nodes.probe import Probe  # rclpy only here
+    log_dir = LOGS / f'{topology}_{int(rate_hz)}'
+    g = Graph(log_dir)
+    probe = devices = recorder = rtt_bus = None
+    try:
+        g.start_can()
+        cp = controller_params(rate_hz)
+        if topology == 'single_process':
+            g.start('hcs_controller', 'single_process', 'single_process.yaml', cp, can=True)
+        else:
+            for exe in ('mru_driver', 'winch_sensor_driver', 'servo_driver'):
+                g.start('hcs_controller', exe, f'{exe}.yaml', can=True)
+            g.start('hcs_controller', 'controller', 'controller.yaml', cp)
+        # the probe listens to /diagnostics only: deserialising 500 Hz topics in this
+        # process would load the very process that does the timing
+        probe = Probe(g.domain.domain_id, name='loop_bench_probe', topics=('diagnostics',))
+        url = g.can.url
+        codec = CanCodec()
+        devices = DeviceEmulator(can.Bus(interface='remote', channel=url), codec)
+        devices.generators['WINCH_RELVEL'] = lambda seq: {'RelVel_Velocity': code_value(seq)}
+        recorder = FrameRecorder(can.Bus(interface='remote', channel=url), ('SERVO_CMD',), codec)
+        sent: list[tuple[float, int]] = []
+        lock = threading.Lock()
+
+        def on_sent(name, t, seq):
+            if name == 'WINCH_RELVEL':
+                with lock:
+                    sent.append((t, seq))
+        devices.on_sent = on_sent
+        recorder.start()
+        devices.start({'WINCH_RELVEL': rate_hz, 'WINCH_ENCODER': rate_hz, 'WINCH_PRESSURE': rate_hz,
+                       'MRU_HEAVE': mru_rate(rate_hz), 'MRU_ATTITUDE': mru_rate(rate_hz),
+                       'MRU_RATES': mru_rate(rate_hz), 'ESTOP': 10.0})
+        wait(lambda: probe.diag('controller'), 60.0, 'controller diagnostics')
+        state = {'mode': probe.diag('controller').get('mode', '')}
+
+        def mode():
+            # the controller publishes /diagnostics at once on every transition
+            return probe.diag('controller').get('mode', state['mode'])
+
+        def request(m):
+            r = probe.set_mode(m)
+            return r.mode
+
+        def arm():
+            m = mode()
+            if m in ('HOLD', 'FAULT', 'STOP'):
+                m = request('RESET')
+            if m == 'IDLE':
+                m = request('ARMED')
+            if m == 'ARMED':
+                m = request('COMPENSATING')
+            return m == 'COMPENSATING'
+        wait(arm, 60.0, 'COMPENSATING')
+        time.sleep(1.0)  # settle (DDS discovery, caches)
+
+        def fresh_diag(after):
+            wait(lambda: probe.diag_times.get('controller', -1.0) > after, 10.0, 'controller diag')
+            return probe.diag_int('controller', 'missed_periods', 0), probe.diag_times['controller']
+        missed0, td0 = fresh_diag(time.monotonic())
+        t0 = time.monotonic()
+        # an input timeout (HOLD) under load is re-armed at once and counted: latency and
+        # missed periods keep being measured in COMPENSATING
+        rearms = 0
+        t_stop = t0 + duration_s
+        while time.monotonic() < t_stop:
+            time.sleep(min(0.05, max(0.0, t_stop - time.monotonic())))
+            if mode() != 'COMPENSATING' and time.monotonic() < t_stop:
+                rearms += 1
+                try:
+                    arm()
+                except TimeoutError:
+                    pass
+        t1 = time.monotonic()
+        missed1, td1 = fresh_diag(t1)
+        # --- baseline: raw round trip on the same bus, graph and device traffic still on
+        echo = g.start_python('can_echo', ['-c', ECHO, url])
+        rtt_bus = can.Bus(interface='remote', channel=url)
+        time.sleep(0.5)
+        rtts = []
+        period = 1.0 / rate_hz
+        t_end = time.monotonic() + rtt_s
+        while time.monotonic() < t_end:
+            ts = time.monotonic()
+            rtt_bus.send(can.Message(arbitration_id=ECHO_ID_OUT, is_extended_id=False,
+                                     data=ts.hex().encode()[:8]))
+            deadline = ts + 0.5
+            while True:
+                m = rtt_bus.recv(max(0.0, deadline - time.monotonic()))
+                if m is None:
+                    break
+                if m.arbitration_id == ECHO_ID_BACK:
+                    rtts.append(time.monotonic() - ts)
+                    break
+            nxt = ts + period
+            if nxt > time.monotonic():
+                time.sleep(nxt - time.monotonic())
+        echo.stop(3.0)
+        devices.stop()
+        time.sleep(0.2)
+        # --- pair every trigger frame of the window with the first SERVO_CMD computed from it
+        with lock:
+            triggers = [(t, s) for t, s in sent if t0 <= t <= t1]
+        all_frames = [(t, d) for t, d in recorder.since(t0 - 0.1)
+                      if d.status != STATUS_WATCHDOG and t <= t1 + 0.5]
+        # only COMPENSATING frames carry -measurement (HOLD/IDLE/ARMED send 0)
+        frames = [(t, d) for t, d in all_frames if d.signals['Servo_Mode'] == COMPENSATING]
+        by_code: dict[int, list[float]] = {}
+        for t, d in frames:
+            code = int(round(-d.signals['Servo_SpoolCommand'] / STEP_MPS)) + CODES // 2
+            by_code.setdefault(code, []).append(t)
+        lat = []
+        unanswered = 0
+        for t_in, seq in triggers:
+            outs = by_code.get(seq % CODES, [])
+            i = np.searchsorted(outs, t_in)
+            # the first response after t_in, before the same code comes round again
+            if i < len(outs) and outs[i] - t_in < CODES / rate_hz:
+                lat.append(outs[i] - t_in)
+            else:
+                unanswered += 1
+        res = stats_ms(lat)
+        res.update({'missed': int(missed1 - missed0), 'missed_window_s': round(td1 - td0, 2),
+                    'unanswered': unanswered, 'triggers': len(triggers),
+                    'servo_frames': len(all_frames), 'servo_frames_compensating': len(frames),
+                    'window_s': round(t1 - t0, 2),
+                    'rearms_after_hold': rearms, 'device_send_errors': devices.send_errors,
+                    'baseline_can_rtt': stats_ms(rtts)})
+        return res
+    finally:
+        for obj in (devices,):
+            if obj is not None:
+                obj.stop()
+        if recorder is not None:
+            recorder.stop()
+        for bus in (getattr(devices, 'bus', None), getattr(recorder, 'bus', None), rtt_bus):
+            if bus is not None:
+                try:
+                    bus.shutdown()
+                except Exception:  # noqa: BLE001
+                    pass
+        if probe is not None:
+            probe.close()
+        g.stop_all()
+        g.domain.release()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--duration', type=float, default=60.0, help='measured window per case [s]')
+    ap.add_argument('--rates', type=float, nargs='+', default=[200.0, 500.0])
+    ap.add_argument('--topologies', nargs='+', default=['separate', 'single_process'],
+                    choices=['separate', 'single_process'])
+    ap.add_argument('--rtt-duration', type=float, default=None,
+                    help='baseline round-trip measurement per case [s] (default: min(duration, 10))')
+    ap.add_argument('--out', type=Path, default=OUT)
+    a = ap.parse_args(argv)
+    rtt_s = a.rtt_duration if a.rtt_duration is not None else min(a.duration, 10.0)
+    results: dict = {}
+    for topo in a.topologies:
+        for rate in a.rates:
+            key = str(int(rate))
+            print(f'loop: {topo} at {rate:g} Hz for {a.duration:g} s ...', flush=True)
+            results.setdefault(topo, {})[key] = run_one(topo, rate, a.duration, rtt_s)
+    load = os.getloadavg()
+    doc = {
+        'benchmark': 'loop',
+        'what': 'WINCH_RELVEL frame entering the bus -> the SERVO_CMD frame computed from it '
+                'leaving the bus (python-can-remote on 127.0.0.1); both ends timed in one process',
+        'duration_s': a.duration, 'rtt_duration_s': rtt_s,
+        'controller_for_pairing': controller_params(0.0) | {'loop_rate_hz': 'per case'},
+        'machine': {'cpus': os.cpu_count(), 'loadavg_after': [round(x, 2) for x in load],
+                    'python': platform.python_version(), 'note': 'shared by other agents'},
+        'targets': TARGETS,
+        'results': results,
+    }
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(json.dumps(doc, indent=2) + '\n')
+    hdr = (f"{'topology':<15}{'rate':>6}{'p50 ms':>9}{'p99 ms':>9}{'max ms':>9}{'missed':>8}"
+           f"{'unans.':>8}{'n':>8}{'rtt p50':>9}{'rtt p99':>9}{'rtt max':>9}")
+    print(hdr)
+    print('-' * len(hdr))
+    for topo, by_rate in results.items():
+        for rate, r in by_rate.items():
+            b = r['baseline_can_rtt']
+            f = lambda v: f'{v:9.3f}' if v is not None else f"{'-':>9}"  # noqa: E731
+            print(f"{topo:<15}{rate:>6}{f(r['p50_ms'])}{f(r['p99_ms'])}{f(r['max_ms'])}"
+                  f"{r['missed']:>8}{r['unanswered']:>8}{r['n']:>8}{f(b['p50_ms'])}{f(b['p99_ms'])}"
+                  f"{f(b['max_ms'])}")
+    print(f'wrote {a.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
