@@ -11,7 +11,8 @@ Every figure is computed with the one definition in ``hcs_common.metrics``:
   setpoint over the same window.
 - per phase (a run of equal ``ControllerStatus.mode``): the same figures inside the
   phase, a transient (errors over the first SETTLING_TIME_S of the phase, and after it),
-  the swing-angle envelope, the share of control periods with the valve saturated,
+  the swing-angle envelope (deviation of alpha and beta from pi/2 = hanging straight down,
+  and the rope's angle from the vertical), the share of control periods with the valve saturated,
   CAN frames decoded/rejected while the phase lasted, tuner generations and applied gains.
 - setpoint steps (plateau to plateau of the status setpoint): overshoot, settling time,
   steady-state error of the truth relative velocity.
@@ -60,6 +61,13 @@ STRINGS = {STATUS: ('mode',), SERVO: ('mode',), TUNER: ('reason',)}
 SATURATION_LEVEL = 0.99      # |spool command| at or above this counts as saturated
 SETTLING_BAND = 0.05         # settling band of a setpoint step, fraction of |final|
 MIN_PLATEAU_S = 1.0          # a setpoint held this long is a plateau (start/end of a step)
+HANGING_RAD = math.pi / 2    # swing angles of a payload hanging straight down (paper eq. 2)
+
+
+def swing_from_vertical(alpha, beta):
+    """Angle between the rope and the downward vertical: eq. (2) gives the rope direction
+    [cos a, sin a cos b, -sin a sin b], so cos(angle) = sin a sin b."""
+    return np.arccos(np.clip(np.sin(alpha) * np.sin(beta), -1.0, 1.0))
 
 
 @dataclass
@@ -396,9 +404,10 @@ def summarize(run: RunData) -> dict:
                                                  if x['overshoot_fraction'] is not None), default=None))
         if in_phase.any():
             al, be = a['alpha'][in_phase], a['beta'][in_phase]
-            ph['swing_envelope_rad'] = {'alpha_max_abs': _num(np.nanmax(np.abs(al))),
-                                        'beta_max_abs': _num(np.nanmax(np.abs(be))),
-                                        'total_max': _num(np.nanmax(np.hypot(al, be)))}
+            ph['swing_envelope_rad'] = {
+                'alpha_max_abs': _num(np.nanmax(np.abs(al - HANGING_RAD))),
+                'beta_max_abs': _num(np.nanmax(np.abs(be - HANGING_RAD))),
+                'from_vertical_max': _num(np.nanmax(swing_from_vertical(al, be)))}
         else:
             ph['swing_envelope_rad'] = None
         ph['saturated_share'] = _num(np.mean(np.abs(st['output'][i0:i1]) >= SATURATION_LEVEL))

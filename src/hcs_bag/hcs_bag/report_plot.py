@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-from .report import MRU, SERVO, STATUS, TRUTH, TUNER, RunData, phases_of
+from .report import (HANGING_RAD, MRU, SERVO, STATUS, TRUTH, TUNER, RunData, phases_of,
+                     swing_from_vertical)
 
 MODE_COLOURS = {'IDLE': '#eeeeee', 'ARMED': '#fff3c4', 'COMPENSATING': '#d9f2d9',
                 'HOLD': '#d6e6f5', 'FAULT': '#f8d0d0', 'STOP': '#f0b0b0'}
@@ -50,30 +51,34 @@ def plot(run: RunData, summary: dict, path: str) -> None:
         _shade_modes(a, run, label=a is axes[0])
         a.grid(True, alpha=0.3)
 
-    # 1. vessel and deck motion
+    # 1. vessel and deck motion (about their means: the two heights differ by tens of m)
     a = ax['deck']
     if tr is not None:
-        a.plot(tr['t'], tr['crane_tip_z_m'], label='crane tip z', color='tab:blue')
-        a.plot(tr['t'], tr['target_deck_z_m'], label='target deck z', color='tab:orange')
-        a.plot(tr['t'], tr['wave_elevation_m'], label='wave elevation', color='tab:gray', lw=0.8, alpha=0.7)
+        for key, lab, c, lw in (('crane_tip_z_m', 'crane tip z', 'tab:blue', 1.4),
+                                ('target_deck_z_m', 'target deck z', 'tab:orange', 1.4),
+                                ('wave_elevation_m', 'wave elevation', 'tab:gray', 0.8)):
+            mean = float(np.nanmean(tr[key]))
+            a.plot(tr['t'], tr[key] - mean, label=f'{lab} {"-" if mean >= 0 else "+"} {abs(mean):.1f} m',
+                   color=c, lw=lw)
     elif run.has(MRU):
         m = run.series[MRU]
         a.plot(m['t'], m['heave_m'], label='MRU heave', color='tab:blue')
-    a.set_ylabel('z [m]')
-    a.set_title('Vessel motion: crane tip and target deck (world frame, z up)', loc='left', fontsize=10)
+    a.set_ylabel('z - mean [m]')
+    a.set_title('Vessel motion: crane tip and target deck about their mean heights (z up)',
+                loc='left', fontsize=10)
     _legend(a, loc='upper right', fontsize=8, ncol=4, framealpha=0.9)
 
-    # 2. payload motion
+    # 2. payload motion relative to the landing deck
     a = ax['payload']
     if tr is not None:
-        a.plot(tr['t'], tr['payload_z_m'], label='payload z', color='tab:green')
-        a.plot(tr['t'], tr['target_deck_z_m'], label='target deck z', color='tab:orange', lw=0.8, alpha=0.7)
+        a.plot(tr['t'], tr['payload_z_m'] - tr['target_deck_z_m'], label='payload height above deck',
+               color='tab:green')
         a2 = a.twinx()
         a2.plot(tr['t'], tr['rope_length_m'], label='rope length', color='tab:purple', lw=0.8, ls='--')
         a2.set_ylabel('rope [m]', color='tab:purple')
         _legend(a2, loc='lower right', fontsize=8)
-    a.set_ylabel('z [m]')
-    a.set_title('Payload motion against the landing deck', loc='left', fontsize=10)
+    a.set_ylabel('height [m]')
+    a.set_title('Payload motion: height above the landing deck', loc='left', fontsize=10)
     _legend(a, loc='upper right', fontsize=8, ncol=3)
 
     # 3. relative velocity vs setpoint
@@ -110,14 +115,18 @@ def plot(run: RunData, summary: dict, path: str) -> None:
                 ' of control periods', loc='left', fontsize=10)
     _legend(a, loc='upper right', fontsize=8, ncol=2)
 
-    # 5. swing angles
+    # 5. swing angles, as deviation from hanging straight down (alpha = beta = pi/2)
     a = ax['swing']
     if tr is not None:
-        a.plot(tr['t'], np.degrees(tr['swing_alpha_rad']), label='swing alpha', color='tab:brown')
-        a.plot(tr['t'], np.degrees(tr['swing_beta_rad']), label='swing beta', color='tab:pink')
+        a.plot(tr['t'], np.degrees(tr['swing_alpha_rad'] - HANGING_RAD), label='alpha - 90 deg',
+               color='tab:brown')
+        a.plot(tr['t'], np.degrees(tr['swing_beta_rad'] - HANGING_RAD), label='beta - 90 deg',
+               color='tab:pink')
+        a.plot(tr['t'], np.degrees(swing_from_vertical(tr['swing_alpha_rad'], tr['swing_beta_rad'])),
+               label='rope angle from vertical', color='k', lw=0.7)
     a.set_ylabel('angle [deg]')
-    a.set_title('Payload swing angles', loc='left', fontsize=10)
-    _legend(a, loc='upper right', fontsize=8, ncol=2)
+    a.set_title('Payload swing (0 = hanging straight down)', loc='left', fontsize=10)
+    _legend(a, loc='upper right', fontsize=8, ncol=3)
 
     # 6. gains and tuner
     a = ax['gains']
@@ -162,7 +171,7 @@ def write_html(summary: dict, png_name: str, path: str) -> None:
         ph.append('<tr>' + ''.join(f'<td>{html.escape(str(x))}</td>' for x in (
             p['mode'], _fmt(p['t_start_s'], '', 1), _fmt(p['t_end_s'], '', 1), _fmt(p['compensation_ratio']),
             _fmt(p['rms_tracking_error_mps']), _fmt(p['transient']['rms_error_mps']),
-            _fmt(p.get('overshoot_fraction_max')), _fmt(env.get('total_max')),
+            _fmt(p.get('overshoot_fraction_max')), _fmt(env.get('from_vertical_max')),
             _fmt(p['saturated_share']), p['can'].get('rejected'), p['tuner']['generations'],
             len(p['tuner']['applied']))) + '</tr>')
     counts = ''.join(f'<tr><th>{html.escape(t)}</th><td>{n}</td></tr>'

@@ -46,10 +46,12 @@ def synthetic_messages(duration_s=40.0, rate_hz=50.0, disturbance_amp=0.8, resid
         tr.target_deck_vz_mps = 0.0
         tr.relative_velocity_mps = sp + (residual_amp * math.sin(w * t) if comp else tr.crane_tip_vz_mps)
         tr.payload_vz_mps = tr.relative_velocity_mps
-        tr.payload_z_m = -20.0 + sp * t
-        tr.rope_length_m = 20.0 - sp * t
-        tr.swing_alpha_rad = 0.01 * math.sin(1.3 * t)
-        tr.swing_beta_rad = 0.005 * math.cos(0.7 * t)
+        tr.payload_z_m = tr.crane_tip_z_m - 20.0 + sp * (t - 20.0 if t > 20.0 else 0.0)
+        tr.rope_length_m = 20.0 - sp * (t - 20.0 if t > 20.0 else 0.0)
+        tr.swing_alpha_rad = math.pi / 2 + 0.01 * math.sin(1.3 * t)   # pi/2 = hanging down
+        tr.swing_beta_rad = math.pi / 2 + 0.005 * math.cos(0.7 * t)
+        tr.target_deck_z_m = -45.0
+        tr.crane_tip_z_m += 35.0
         tr.wave_elevation_m = 0.5 * math.sin(w * t)
         yield '/hcs/sim/truth', 'hcs_msgs/msg/PlantTruth', serialize_message(tr), t_ns
         st = ControllerStatus()

@@ -36,7 +36,10 @@ def test_summary_figures(run_file):
     assert comp['can']['rejected'] == 2 and s['phases'][0]['can']['rejected'] == 0
     assert comp['tuner']['applied'][0]['kp'] == 1.5
     assert comp['gain_changes'] == [{'t_s': pytest.approx(30.0), 'kp': 1.5, 'ki': 0.2, 'kd': 0.01}]
-    assert comp['swing_envelope_rad']['alpha_max_abs'] == pytest.approx(0.01, abs=1e-4)
+    env = comp['swing_envelope_rad']   # deviation from hanging straight down (pi/2)
+    assert env['alpha_max_abs'] == pytest.approx(0.01, abs=1e-4)
+    assert env['beta_max_abs'] == pytest.approx(0.005, abs=1e-4)
+    assert 0.005 < env['from_vertical_max'] < 0.0112
     step = [x for x in comp['setpoint_steps'] if x['final_mps'] == -0.3][0]
     assert step['initial_mps'] == 0.0 and step['t_step_s'] == pytest.approx(20.0, abs=0.05)
     # the residual sine stays below -0.3 by up to 0.08 -> overshoot 0.08/0.3
