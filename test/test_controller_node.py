@@ -9,6 +9,7 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rcl_interfaces.srv import SetParametersAtomically  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
@@ -67,8 +68,9 @@ def set_gains(peer, client, **gains):
 def test_gain_updates_validated_and_applied_together(ros):
     _, node, peer = ros
     client = peer.create_client(SetParametersAtomically, '/controller/set_parameters_atomically')
-    statuses = []
+    statuses, diags = [], []
     peer.create_subscription(ControllerStatus, '/hcs/controller/status', statuses.append, 10)
+    peer.create_subscription(DiagnosticArray, '/diagnostics', diags.append, 10)
     kp0, ki0, kd0 = (float(g) for g in node.law.gains)
     rev0 = node.gains_revision
 
@@ -92,6 +94,22 @@ def test_gain_updates_validated_and_applied_together(ros):
     # the applied revision shows on the status topic
     wait_for(lambda: any(s.gains_revision == rev0 + 1 and s.kd == 0.01 for s in statuses), TIMEOUT,
              what='status with the new gains')
+
+    def diag_revision():
+        for arr in diags:
+            for st in arr.status:
+                vals = {kv.key: kv.value for kv in st.values}
+                if st.name == 'controller' and vals.get('gains_revision') == str(rev0 + 1):
+                    return vals
+        return None
+    wait_for(lambda: diag_revision() is not None, TIMEOUT, what='/diagnostics with the new gains')
+    assert diag_revision()['kd'] == '0.01'
+
+    def rejected():
+        vals = [int(kv.value) for arr in diags for st in arr.status if st.name == 'controller'
+                for kv in st.values if kv.key == 'gain_updates_rejected']
+        return max(vals, default=0)
+    wait_for(lambda: rejected() >= 4, TIMEOUT, what='every rejection counted on /diagnostics')
     # put the configured gains back
     assert set_gains(peer, client, kp=kp0, ki=ki0, kd=kd0).successful
 

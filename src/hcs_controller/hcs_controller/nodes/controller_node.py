@@ -128,6 +128,7 @@ class ControllerNode(Node):
         self.timer = self.create_timer(self.period_s, self._on_timer, callback_group=group,
                                        clock=self.steady)
         self.diag = DiagnosticsPublisher(self, self._diagnostics, p['diagnostics_period_s'])
+        self.add_pre_set_parameters_callback(self._count_invalid)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
@@ -288,7 +289,24 @@ class ControllerNode(Node):
         return response
 
     # ------------------------------------------------------------------ parameters
+    def _count_invalid(self, params):
+        """Pre-set callback: count and report every invalid update, whoever refuses it
+        (rclpy's descriptor range check runs before the on-set validator and would hide
+        out-of-range and NaN values from it). The list goes on unchanged."""
+        result = self._check(params)
+        if not result.successful:
+            gains = any(prm.name in S.GAIN_KEYS for prm in params)
+            if gains:
+                self.gain_updates_rejected += 1
+                self.last_gain_change = f'REJECTED: {result.reason} (active gains kept)'
+            self.get_logger().warning(f'parameter update rejected: {result.reason}')
+            self.diag.publish_now()
+        return params
+
     def _validate_parameters(self, params) -> SetParametersResult:
+        return self._check(params)
+
+    def _check(self, params) -> SetParametersResult:
         gains = {k: float(v) for k, v in zip(S.GAIN_KEYS, self.law.gains)}
         for prm in params:
             if prm.name not in S.BY_NAME:
@@ -296,10 +314,10 @@ class ControllerNode(Node):
             value = prm.value
             if S.BY_NAME[prm.name].kind == 'double' and isinstance(value, int) and not isinstance(value, bool):
                 value = float(value)
+            if S.BY_NAME[prm.name].kind == 'double' and value is None:
+                return SetParametersResult(successful=False, reason=f'{prm.name}: no value')
             problem = S.check(prm.name, value)
             if problem:
-                if prm.name in S.GAIN_KEYS:
-                    self.gain_updates_rejected += 1
                 return SetParametersResult(successful=False, reason=f'{prm.name}: {problem}')
             if prm.name in S.GAIN_KEYS:
                 gains[prm.name] = value
@@ -307,7 +325,6 @@ class ControllerNode(Node):
             Pid(gains['kp'], gains['ki'], gains['kd'], antiwindup=self.p['antiwindup'],
                 tracking_time_constant_s=self.p['tracking_time_constant_s'])
         except ValueError as exc:
-            self.gain_updates_rejected += 1
             return SetParametersResult(successful=False, reason=f'gains rejected: {exc}')
         return SetParametersResult(successful=True)
 
