@@ -98,3 +98,29 @@ def test_rate_clock_and_unknown_types(tmp_path):
     ns = [c.sec * 10**9 + c.nanosec for c in clock]
     assert len(ns) > 20 and ns == sorted(ns)
     assert t0 <= ns[0] and ns[-1] <= t0 + 2 * 10**9
+
+
+def test_replay_into_recorder_and_report_gives_the_same_figures(tmp_path):
+    """player -> recorder -> report: header stamps travel with the bytes, so the figures of
+    the re-recording equal those of the original even at 8x speed."""
+    from hcs_bag.report import load, summarize
+    bag = tmp_path / 'orig.mcap'
+    counts = synthetic_run(str(bag), duration_s=40.0, rate_hz=50.0)
+    again = tmp_path / 'again.mcap'
+    with Graph(tmp_path / 'logs') as g:
+        rec = g.start('hcs_bag', 'recorder', 'recorder.yaml',
+                      {'output': str(again), 'include': '/hcs/.*'})
+        player = g.start('hcs_bag', 'player', 'player.yaml', {
+            'input': str(bag), 'rate': 8.0, 'include': '/hcs/.*', 'wait_for_subscribers_s': 30.0})
+        wait_for(lambda: not player.alive(), TIMEOUT, what='player to finish')
+        assert player.proc.returncode == 0, player.log_text()[-3000:]
+        import signal
+        rec.signal(signal.SIGTERM)
+        wait_for(lambda: not rec.alive(), 30, what='recorder to finish on SIGTERM')
+        assert rec.proc.returncode == 0 and 'Traceback' not in rec.log_text()
+    a, b = summarize(load(str(bag))), summarize(load(str(again)))
+    expect = {t: n for t, n in counts.items() if t.startswith('/hcs/')}
+    assert {t: b['message_counts'].get(t) for t in expect} == expect
+    for key in ('compensation_ratio', 'rms_tracking_error_mps', 'max_abs_error_mps'):
+        assert b[key] == pytest.approx(a[key], rel=1e-9), key
+    assert [p['mode'] for p in b['phases']] == [p['mode'] for p in a['phases']]

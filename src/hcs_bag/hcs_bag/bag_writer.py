@@ -126,6 +126,9 @@ class BagWriter:
               sequence: int = 0) -> None:
         if self.closed:
             raise BagWriteError(0, f'{self.current_path} is closed')
+        if (self.max_file_size or self.max_file_duration_ns) and self.files[-1].messages \
+                and self._split_due(self._clock()):
+            self._rotate()   # lazily, so a split never leaves an empty file behind
         cid = self._channel_ids[topic]
         n = len(data)
         if self._chunk_open_since is None:
@@ -148,12 +151,9 @@ class BagWriter:
             self.poll()
 
     def poll(self) -> None:
-        """Close the open chunk if it is ``chunk_duration_s`` old; split if due."""
-        now = self._clock()
-        if self._chunk_open_since is not None and now - self._chunk_open_since >= self._age_limit_ns:
+        """Close the open chunk if it is (90 % of) ``chunk_duration_s`` old."""
+        if self._chunk_open_since is not None and self._clock() - self._chunk_open_since >= self._age_limit_ns:
             self._flush()
-        if self.files[-1].messages and self._split_due(now):
-            self._rotate()
 
     def _split_due(self, now: int) -> bool:
         if self.max_file_size and self._stream.tell() >= self.max_file_size:

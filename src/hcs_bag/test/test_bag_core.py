@@ -175,3 +175,13 @@ def test_split_by_size(tmp_path):
     for f in files:
         back += [(m.topic, m.data) for m in Bag(f).messages()]
     assert back == written
+
+
+def test_split_by_duration(tmp_path):
+    path = tmp_path / 'run.mcap'
+    # 600 messages 10 ms apart on the writer's clock = 6 s; split every 2.5 s
+    w, written = _write(path, n=200, max_file_duration_s=2.5)
+    files = w.close()
+    assert len(files) == 3
+    per_file = [sum(1 for _ in Bag(f).messages()) for f in files]
+    assert sum(per_file) == len(written) and min(per_file) >= 150
