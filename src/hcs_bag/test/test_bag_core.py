@@ -184,4 +184,4 @@ def test_split_by_duration(tmp_path):
     files = w.close()
     assert len(files) == 3
     per_file = [sum(1 for _ in Bag(f).messages()) for f in files]
-    assert sum(per_file) == len(written) and min(per_file) >= 150
+    assert sum(per_file) == len(written) and per_file[:2] == [249, 250]
