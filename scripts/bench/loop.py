@@ -21,9 +21,9 @@ value names the frame it was computed from (first response per frame counts;
 frames without a response are reported as `unanswered`). The gains do not change
 the path being timed.
 
-MRU frames come at min(rate, 200) Hz with the controller's MRU watchdog at 3 MRU
-periods; everything else is config/*.yaml. A HOLD (input timeout on this loaded
-machine) during the window is re-armed at once and counted (`rearms_after_hold`).
+MRU frames come at min(rate, 200) Hz; the controller's input watchdogs are set to
+100 ms for the run (WATCHDOG_S below); everything else is config/*.yaml. A HOLD
+during the window is re-armed at once and counted (`rearms_after_hold`).
 
 `missed`: growth of the controller's missed_periods (ControllerStatus field, read
 from its /diagnostics, which carries the same counter, between the first reports
@@ -82,13 +82,19 @@ def mru_rate(rate_hz: float) -> float:
     return min(float(rate_hz), 200.0)  # the DBC's MRU: 100-200 Hz
 
 
+# Input watchdogs of the controller for the benchmark: 100 ms. With the default (3 loop
+# periods: 15 ms at 200 Hz, 6 ms at 500 Hz) a scheduling stall of this shared 2-core
+# machine sends the loop to HOLD, where the spool command is 0 and no longer names its
+# frame; the watchdog paths are covered by test/test_faults_controller.py. Missed
+# periods are counted by the controller whatever the watchdog setting.
+WATCHDOG_S = 0.1
+
+
 def controller_params(rate_hz: float) -> dict:
-    # MRU watchdog: 3 MRU periods (the controller default is 3 loop periods, shorter than
-    # the MRU's own period at 500 Hz); the sensor watchdog keeps its default, 3 loop periods
     return {'loop_rate_hz': float(rate_hz), 'kp': 1.0, 'ki': 0.0, 'kd': 0.0,
             'antiwindup': 'none', 'max_output_step': 2.0, 'setpoint_mps': 0.0,
             'setpoint_ramp_mps2': 100.0, 'feedforward_enabled': False,
-            'mru_timeout_s': round(3.0 / mru_rate(rate_hz), 6) if rate_hz else 0.0}
+            'mru_timeout_s': WATCHDOG_S, 'sensor_timeout_s': WATCHDOG_S}
 
 
 def stats_ms(x) -> dict:
@@ -258,6 +264,7 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
 
 
 def main(argv=None) -> int:
+    sys.setswitchinterval(0.0002)  # this process times frames from several threads
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--duration', type=float, default=60.0, help='measured window per case [s]')
     ap.add_argument('--rates', type=float, nargs='+', default=[200.0, 500.0])

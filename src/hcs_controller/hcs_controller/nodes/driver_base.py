@@ -13,6 +13,7 @@ construction: run_nodes prints one line and exits 2.
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 import time
 
@@ -50,6 +51,16 @@ BUS_PARAMS = [
 # Reliable publishers match reliable and best-effort subscribers alike.
 PUB_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                      history=HistoryPolicy.KEEP_LAST)
+
+
+# A driver process runs two or more Python threads (CAN receive, executor, servo
+# watchdog); a frame that arrives while another thread holds the GIL waits up to the
+# switch interval (5 ms by default) before its thread runs. 0.5 ms bounds that wait.
+GIL_SWITCH_INTERVAL_S = 0.0005
+
+
+def tune_process_for_latency():
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
 
 
 def check_bus_config(interface: str, channel: str):

@@ -10,7 +10,7 @@ from hcs_msgs.msg import MruMotion
 from hcs_common.ros_helpers import OK, WARN, ParamSpec, run_nodes
 
 from ..drivers.mru import FRAMES, MruAssembler
-from .driver_base import PUB_QOS, CanDriverNode
+from .driver_base import PUB_QOS, CanDriverNode, tune_process_for_latency
 
 PARAMS = [
     ParamSpec('stale_timeout_s', 'double',
@@ -58,6 +58,7 @@ class MruDriver(CanDriverNode):
 
 
 def main(args=None):
+    tune_process_for_latency()
     return run_nodes([MruDriver], args=args)
 
 

@@ -19,7 +19,7 @@ from hcs_common.can_codec import AliveCounter, FrameError
 from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
 
 from ..drivers.servo import MODE_ENUM, STATUS_WATCHDOG, ServoCommandCore
-from .driver_base import CanDriverNode
+from .driver_base import CanDriverNode, tune_process_for_latency
 
 PARAMS = [
     ParamSpec('watchdog_timeout_s', 'double',
@@ -142,6 +142,7 @@ class ServoDriver(CanDriverNode):
 
 
 def main(args=None):
+    tune_process_for_latency()
     return run_nodes([ServoDriver], args=args)
 
 

@@ -20,6 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from hcs_common import paths
 from hcs_common.ros_helpers import run_nodes
 
+from .driver_base import tune_process_for_latency
 from .mru_driver import MruDriver
 from .servo_driver import ServoDriver
 from .winch_sensor_driver import WinchSensorDriver
@@ -92,6 +93,7 @@ def main(args=None):
     except ValueError as exc:
         print(f'[hcs] configuration error: {exc}', file=sys.stderr, flush=True)
         return 2
+    tune_process_for_latency()
     made = []
 
     def keep(factory):

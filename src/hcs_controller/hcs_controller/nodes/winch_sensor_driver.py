@@ -12,7 +12,7 @@ from hcs_msgs.msg import EStop, WinchState
 from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
 
 from ..drivers.winch import FRAMES, EStopSample, WinchAssembler
-from .driver_base import PUB_QOS, CanDriverNode
+from .driver_base import PUB_QOS, CanDriverNode, tune_process_for_latency
 
 PARAMS = [
     ParamSpec('stale_timeout_s', 'double',
@@ -78,6 +78,7 @@ class WinchSensorDriver(CanDriverNode):
 
 
 def main(args=None):
+    tune_process_for_latency()
     return run_nodes([WinchSensorDriver], args=args)
 
 
