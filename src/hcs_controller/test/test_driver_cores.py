@@ -10,7 +10,7 @@ from hcs_controller.drivers.mru import MruAssembler
 from hcs_controller.drivers.rx_core import FrameReceiver
 from hcs_controller.drivers.servo import (MODE_ENUM, STATUS_SANITISED, STATUS_WATCHDOG,
                                           ServoCommandCore)
-from hcs_controller.drivers.winch import EStopSample, WinchAssembler
+from hcs_controller.drivers.winch import EStopSample, WinchAssembler, estop_fail_safe
 
 CODEC = CanCodec()
 
@@ -122,3 +122,13 @@ def test_servo_watchdog_trips_from_startup_without_commands():
     core = ServoCommandCore(timeout_s=0.05, resend_period_s=0.01, t0_s=10.0)
     assert core.check(10.01) is None
     assert core.check(10.06)[0]['Servo_SpoolCommand'] == 0.0
+
+
+def test_active_estop_is_honoured_with_a_frozen_counter():
+    rx = FrameReceiver(CODEC, ('ESTOP', 'WINCH_RELVEL'), accept_repeat=estop_fail_safe)
+    assert rx.process(frame('ESTOP', {'EStop_Active': 0}, counter=3)) is not None
+    assert rx.process(frame('ESTOP', {'EStop_Active': 0}, counter=3)) is None   # frozen, inactive
+    assert rx.process(frame('ESTOP', {'EStop_Active': 1}, counter=3)) is not None  # frozen, active
+    assert rx.process(frame('WINCH_RELVEL', {}, counter=3)) is not None
+    assert rx.process(frame('WINCH_RELVEL', {}, counter=3)) is None
+    assert rx.rejected['counter'] == 2 and rx.repeats_accepted == 1

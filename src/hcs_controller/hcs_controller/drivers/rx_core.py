@@ -22,8 +22,13 @@ RX_REJECT_REASONS = tuple(r for r in REJECT_REASONS if r != 'non_finite')
 
 
 class FrameReceiver:
-    def __init__(self, codec: CanCodec, frame_names: list[str] | tuple[str, ...]):
+    def __init__(self, codec: CanCodec, frame_names: list[str] | tuple[str, ...],
+                 accept_repeat=None):
+        """accept_repeat(dec) -> bool: a frame with a repeated alive counter is still
+        accepted when this says so (fail-safe content, e.g. an active E-stop)."""
         self.codec = codec
+        self.accept_repeat = accept_repeat
+        self.repeats_accepted = 0
         self.wanted = {codec.frame_id(n): n for n in frame_names}
         self.known = {codec.frame_id(n) for n in codec.frame_names}
         self.counters = CounterMonitor()
@@ -46,7 +51,10 @@ class FrameReceiver:
                 return None
             dec = self.codec.decode_message(msg)
             if self.counters.check(dec.frame_id, dec.counter) == 'repeat':
-                raise FrameError('counter', f'{dec.name}: counter {dec.counter} repeated')
+                if self.accept_repeat is not None and self.accept_repeat(dec):
+                    self.repeats_accepted += 1
+                else:
+                    raise FrameError('counter', f'{dec.name}: counter {dec.counter} repeated')
         except FrameError as exc:
             reason = exc.reason if exc.reason in self.rejected else 'dlc'
             self.rejected[reason] += 1
@@ -69,6 +77,8 @@ class FrameReceiver:
         d = {'rx': self.rx, 'accepted': self.accepted, 'ignored': self.ignored,
              'rejected_total': self.rejected_total, 'counter_jumps': self.counters.jumps}
         d.update({f'rejected_{k}': v for k, v in self.rejected.items()})
+        if self.repeats_accepted:
+            d['repeated_counter_accepted'] = self.repeats_accepted
         if self.internal_errors:
             d['malformed_frames'] = self.internal_errors
         return d

@@ -35,6 +35,12 @@ class EStopSample:
     status: int
 
 
+def estop_fail_safe(dec: Decoded) -> bool:
+    """An ESTOP frame that asks to stop is honoured even with a repeated alive
+    counter (a frozen panel that says "stop" must still stop the crane)."""
+    return dec.name == 'ESTOP' and (dec.signals['EStop_Active'] >= 0.5 or dec.status != 0)
+
+
 class WinchAssembler:
     def __init__(self, stale_timeout_s: float):
         self.stale_timeout_s = float(stale_timeout_s)

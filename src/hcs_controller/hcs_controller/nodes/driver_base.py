@@ -78,7 +78,7 @@ class CanDriverNode(Node):
     """Subclasses pass the DBC frames they consume and implement on_frame()."""
 
     def __init__(self, name: str, frames: tuple[str, ...], extra_params: list[ParamSpec],
-                 **node_kwargs):
+                 accept_repeat=None, **node_kwargs):
         super().__init__(name, **node_kwargs)
         specs = BUS_PARAMS + list(extra_params)
         self.params = declare_parameters(self, specs)
@@ -86,7 +86,7 @@ class CanDriverNode(Node):
         p = self.params
         self.codec = CanCodec(p['dbc_file'] or None)  # DbcError is a ValueError
         check_bus_config(p['can_interface'], p['can_channel'])
-        self.receiver = FrameReceiver(self.codec, frames)
+        self.receiver = FrameReceiver(self.codec, frames, accept_repeat=accept_repeat)
         self.handler_errors = 0
         self._stop = threading.Event()
         self.bus = SupervisedBus(p['can_interface'], p['can_channel'], p['can_bitrate'],

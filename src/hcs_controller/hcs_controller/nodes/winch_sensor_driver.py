@@ -4,14 +4,15 @@
 One WinchState per accepted WINCH_RELVEL frame (the measurement the control loop
 runs on), published from the CAN receive thread, stamped with the receive time;
 valid=false when encoder/pressure are stale or any status nibble is set.
-Every accepted ESTOP frame is published; active also when its status is non-zero."""
+Every accepted ESTOP frame is published; active also when its status is non-zero,
+and an active one is accepted even with a repeated alive counter (fail-safe)."""
 from __future__ import annotations
 
 from hcs_msgs.msg import EStop, WinchState
 
 from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
 
-from ..drivers.winch import FRAMES, EStopSample, WinchAssembler
+from ..drivers.winch import FRAMES, EStopSample, WinchAssembler, estop_fail_safe
 from .driver_base import PUB_QOS, CanDriverNode, tune_process_for_latency
 
 PARAMS = [
@@ -23,7 +24,8 @@ PARAMS = [
 
 class WinchSensorDriver(CanDriverNode):
     def __init__(self, **kw):
-        super().__init__('winch_sensor_driver', FRAMES, PARAMS, **kw)
+        super().__init__('winch_sensor_driver', FRAMES, PARAMS, accept_repeat=estop_fail_safe,
+                         **kw)
         self.assembler = WinchAssembler(self.params['stale_timeout_s'])
         self.pub = self.create_publisher(WinchState, '/hcs/winch/state', PUB_QOS)
         self.estop_pub = self.create_publisher(EStop, '/hcs/safety/estop', PUB_QOS)
