@@ -120,7 +120,10 @@ class HeaveControlLaw:
         return self.ramp.value
 
     def _vec(self, x) -> np.ndarray:
-        return np.broadcast_to(np.asarray(x, dtype=float), (self.n,))
+        a = np.asarray(x, dtype=float)
+        if a.shape == (self.n,):
+            return a
+        return np.full(self.n, a) if a.ndim == 0 else np.broadcast_to(a, (self.n,)).copy()
 
     def _zero_terms(self) -> None:
         z = np.zeros(self.n)

@@ -228,7 +228,8 @@ class Pid:
             d_raw = (e - self.p_error_last) / dt
         ok = ok & np.isfinite(d_raw)
         shape = np.broadcast(e, d_raw, self.kp, self.ki, self.kd, self.i_term, self.cmd).shape
-        ok = np.broadcast_to(ok, shape)
+        if np.shape(ok) != shape:
+            ok = ok & np.ones(shape, dtype=bool)
         e_s = np.where(ok, e, 0.0)          # sanitised, so no NaN leaks into the state
         d_raw = np.where(ok, d_raw, 0.0)
 
@@ -258,13 +259,13 @@ class Pid:
         i_term = np.clip(i_term, self.i_min, self.i_max)
 
         # commit: elements with a non-finite input keep their state, command NaN
-        self.i_term = np.where(ok, i_term, np.broadcast_to(self.i_term, shape))
+        self.i_term = np.where(ok, i_term, self.i_term)
         self.d_error = d_f
-        self.p_error = np.where(ok, e_s, np.broadcast_to(self.p_error, shape))
-        self.p_error_last = np.where(ok, e_s, np.broadcast_to(self.p_error_last, shape))
+        self.p_error = np.where(ok, e_s, self.p_error)
+        self.p_error_last = np.where(ok, e_s, self.p_error_last)
         if measurement is not None:
             y = _arr(measurement)
-            self.meas_last = np.where(ok & np.isfinite(y), y, np.broadcast_to(self.meas_last, shape))
+            self.meas_last = np.where(ok & np.isfinite(y), y, self.meas_last)
         self.p_term = np.where(ok, p_term, np.nan)
         self.d_term = np.where(ok, d_term, np.nan)
         self.cmd_unsat = np.where(ok, cmd_unsat, np.nan)
