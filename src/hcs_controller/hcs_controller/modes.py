@@ -6,10 +6,13 @@ HOLD, FAULT and STOP mean spool 0 and brake engaged.
 Automatic transitions, evaluated every control period from the active conditions
 (bit flags, the FAULT_* constants of hcs_msgs/ControllerStatus):
   E-stop active                        any mode        -> STOP   (latched)
-  a fault condition (FAULT_FLAGS)      any but STOP    -> FAULT  (latched)
+  a fault condition (FAULT_FLAGS)      ARMED, COMPENSATING, HOLD -> FAULT (latched)
   an input timeout (TIMEOUT_FLAGS)     ARMED, COMPENSATING -> HOLD (stays until re-armed)
-  In IDLE a timeout only blocks arming (before the first sensor sample arrives every
-  input counts as timed out, and the controller waits in IDLE).
+  In IDLE nothing is controlled: a timeout or a fault condition is reported (status
+  fault_flags, /diagnostics) and blocks arming, but is not latched. Before the first
+  sensor samples arrive every input counts as timed out, and a driver's first sample
+  may be invalid while its other frames are still missing; the controller waits in
+  IDLE instead of latching a FAULT that would need a RESET.
 Requested transitions (SetMode service):
   ARMED         from IDLE; from COMPENSATING (stop compensating); from HOLD (re-arm);
                 only while no condition is active
@@ -110,7 +113,7 @@ class ModeMachine:
         if self.mode == Mode.STOP:
             return None
         faults = self.active & FAULT_FLAGS
-        if faults:
+        if faults and self.mode != Mode.IDLE:
             self.latched |= faults
             return self._go(Mode.FAULT, 'fault: ' + ', '.join(flag_names(faults)))
         timeouts = self.active & TIMEOUT_FLAGS

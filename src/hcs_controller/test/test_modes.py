@@ -79,8 +79,14 @@ def test_fault_latches_and_reset_needs_cause_gone():
     assert sm.mode == Mode.IDLE and sm.flags == 0
 
 
-def test_fault_from_idle_and_hold_timeout_does_not_downgrade_fault():
+def test_faults_in_idle_block_arming_without_latching_and_timeout_does_not_downgrade_fault():
     sm = ModeMachine()
+    sm.update(m.FAULT_INVALID_STATUS)  # e.g. a first sample with its other frames missing
+    assert sm.mode == Mode.IDLE and sm.flags == m.FAULT_INVALID_STATUS
+    ok, msg = sm.request('ARMED')
+    assert not ok and 'INVALID_STATUS' in msg
+    sm.update(0)
+    assert sm.flags == 0 and sm.request('ARMED')[0]
     sm.update(m.FAULT_INVALID_STATUS)
     assert sm.mode == Mode.FAULT
     sm.update(m.FAULT_MRU_TIMEOUT)
