@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import random
 import subprocess
+import threading
 import time
 
 import can
@@ -223,6 +224,42 @@ def test_servo_driver_watchdog_sends_spool_zero(rig):
                BOUND_S * 2, 'repeated watchdog frames')
     Probe.wait(lambda: rig.probe.diag('servo_driver: CAN').get('watchdog_tripped') == 'True', 10.0,
                'watchdog_tripped on /diagnostics')
+
+
+def test_estop_frame_overrides_the_commands_in_the_servo_driver(rig):
+    """A second path to a safe output, independent of the controller: while an ESTOP
+    frame says active, the servo driver sends spool 0 / STOP whatever it is told."""
+    stop = threading.Event()
+
+    def controller_stand_in():
+        while not stop.is_set():
+            rig.probe.publish_command(0.6, 'COMPENSATING')
+            time.sleep(0.01)
+    th = threading.Thread(target=controller_stand_in, daemon=True)
+    th.start()
+    try:
+        assert rig.recorder.wait_for(lambda d: abs(d.signals['Servo_SpoolCommand'] - 0.6) < 1e-3,
+                                     BOUND_S * 5) is not None
+        t0 = time.monotonic()
+        rig.devices.set('ESTOP', EStop_Active=1)
+        rig.devices.send('ESTOP')
+        hit = rig.recorder.wait_for(lambda d: d.signals['Servo_Mode'] == MODE_ENUM['STOP'], BOUND_S,
+                                    since=t0)
+        assert hit is not None
+        print(f'E-stop frame -> servo driver STOP frame {1000 * (hit[0] - t0):.1f} ms')
+        time.sleep(0.3)
+        later = rig.recorder.since(hit[0])
+        assert len(later) > 5
+        assert all(d.signals['Servo_SpoolCommand'] == 0.0 and d.signals['Servo_BrakeRelease'] == 0
+                   for _t, d in later)
+        rig.devices.set('ESTOP', EStop_Active=0)
+        t1 = time.monotonic()
+        assert rig.recorder.wait_for(lambda d: abs(d.signals['Servo_SpoolCommand'] - 0.6) < 1e-3,
+                                     BOUND_S * 5, since=t1) is not None
+    finally:
+        rig.devices.set('ESTOP', EStop_Active=0)
+        stop.set()
+        th.join(2.0)
 
 
 def test_bus_error_reconnect(rig):

@@ -132,3 +132,16 @@ def test_active_estop_is_honoured_with_a_frozen_counter():
     assert rx.process(frame('WINCH_RELVEL', {}, counter=3)) is not None
     assert rx.process(frame('WINCH_RELVEL', {}, counter=3)) is None
     assert rx.rejected['counter'] == 2 and rx.repeats_accepted == 1
+
+
+def test_servo_core_overrides_commands_while_estop_active():
+    core = ServoCommandCore(0.05, 0.01, 0.0)
+    sig, _ = core.set_estop(True)
+    assert sig == {'Servo_SpoolCommand': 0.0, 'Servo_Mode': MODE_ENUM['STOP'], 'Servo_BrakeRelease': 0}
+    assert core.set_estop(True) is None            # only on activation
+    sig, _ = core.command(0.8, 'COMPENSATING', 0.01)
+    assert sig['Servo_SpoolCommand'] == 0.0 and sig['Servo_Mode'] == MODE_ENUM['STOP']
+    assert sig['Servo_BrakeRelease'] == 0 and core.estop_overrides == 1
+    core.set_estop(False)
+    sig, _ = core.command(0.8, 'COMPENSATING', 0.02)
+    assert sig['Servo_SpoolCommand'] == 0.8

@@ -8,6 +8,9 @@ signals of a SERVO_CMD frame, never an unsafe one:
   - the brake is released only in COMPENSATING; in every other mode the spool is
     forced to 0 (counted `forced_zero` when the controller asked for non-zero),
     as CONTRACTS.md states for HOLD/FAULT/STOP and the brake implies otherwise.
+`set_estop(active)`: while an E-stop frame on the bus says active, every command
+becomes spool 0 / STOP / brake engaged (counted `estop_overrides`), whatever the
+controller sends: a second path to a safe output, independent of the controller.
 `check(t_s)` is the watchdog: when no command arrived for `timeout_s` (also from
 start-up), it trips and yields a spool-0/HOLD/brake-engaged frame every
 `resend_period_s` until a command arrives again. Servo_Cmd_Status carries
@@ -47,6 +50,17 @@ class ServoCommandCore:
         self.watchdog_frames = 0
         self.last_spool = 0.0
         self.last_mode = 'IDLE'
+        self.estop_active = False
+        self.estop_overrides = 0
+
+    def set_estop(self, active: bool) -> tuple[dict, int] | None:
+        """E-stop state from the bus; on activation, the STOP frame to send now."""
+        was, self.estop_active = self.estop_active, bool(active)
+        if self.estop_active and not was:
+            self.last_spool = 0.0
+            self.last_mode = 'STOP'
+            return cmd_signals(0.0, MODE_ENUM['STOP'], False), 0
+        return None
 
     def command(self, spool, mode: str, t_s: float) -> tuple[dict, int]:
         """(SERVO_CMD signals, status nibble) for one controller command."""
@@ -69,6 +83,10 @@ class ServoCommandCore:
             self.unknown_mode += 1
             m = MODE_ENUM['FAULT']
             status |= STATUS_SANITISED
+        if self.estop_active:
+            if u != 0.0 or m != MODE_ENUM['STOP']:
+                self.estop_overrides += 1
+            u, m = 0.0, MODE_ENUM['STOP']
         release = m == MODE_ENUM['COMPENSATING']
         if not release and u != 0.0:
             self.forced_zero += 1
@@ -104,6 +122,7 @@ class ServoCommandCore:
     def stats(self) -> dict:
         return {'commands': self.commands, 'non_finite_commands': self.non_finite,
                 'clamped_commands': self.clamped, 'unknown_mode_commands': self.unknown_mode,
-                'forced_zero_commands': self.forced_zero, 'watchdog_tripped': self.tripped,
+                'forced_zero_commands': self.forced_zero, 'estop_active': self.estop_active,
+                'estop_overrides': self.estop_overrides, 'watchdog_tripped': self.tripped,
                 'watchdog_trips': self.watchdog_trips, 'watchdog_frames': self.watchdog_frames,
                 'last_spool': self.last_spool, 'last_mode': self.last_mode}

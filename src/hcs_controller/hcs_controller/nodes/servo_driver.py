@@ -2,8 +2,9 @@
 SERVO_STATUS; has its own watchdog.
 
 Each command is sanitised (drivers.servo.ServoCommandCore: NaN -> 0 counted,
-clamp to [-1, 1], mode enum, brake released only in COMPENSATING) and sent at
-once from the subscription callback. A watchdog thread sends spool 0 / HOLD /
+clamp to [-1, 1], mode enum, brake released only in COMPENSATING; spool 0 / STOP
+while an ESTOP frame on the bus says active, whatever the controller sends) and
+sent at once from the subscription callback. A watchdog thread sends spool 0 / HOLD /
 brake engaged frames (Servo_Cmd_Status bit0) every `watchdog_resend_period_s` once
 no command arrived for `watchdog_timeout_s`, and reports the trip on /diagnostics."""
 from __future__ import annotations
@@ -19,6 +20,7 @@ from hcs_common.can_codec import AliveCounter, FrameError
 from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
 
 from ..drivers.servo import MODE_ENUM, STATUS_WATCHDOG, ServoCommandCore
+from ..drivers.winch import estop_fail_safe
 from .driver_base import CanDriverNode, tune_process_for_latency
 
 PARAMS = [
@@ -41,7 +43,8 @@ CMD_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
 
 class ServoDriver(CanDriverNode):
     def __init__(self, **kw):
-        super().__init__('servo_driver', ('SERVO_STATUS',), PARAMS, **kw)
+        super().__init__('servo_driver', ('SERVO_STATUS', 'ESTOP'), PARAMS,
+                         accept_repeat=estop_fail_safe, **kw)
         p = self.params
         self.core = ServoCommandCore(p['watchdog_timeout_s'], p['watchdog_resend_period_s'],
                                      time.monotonic())
@@ -106,8 +109,17 @@ class ServoDriver(CanDriverNode):
             self._stop.wait(max(wait, 0.0005))
 
     def on_frame(self, dec, stamp, t_s):
-        # SERVO_STATUS from the amplifier
         s = dec.signals
+        if dec.name == 'ESTOP':
+            active = s['EStop_Active'] >= 0.5 or dec.status != 0
+            with self._lock:
+                out = self.core.set_estop(active)
+                if out is not None:
+                    self._send(*out)
+            if out is not None:
+                self.get_logger().error('E-stop on the bus: spool 0, STOP, brake engaged')
+            return
+        # SERVO_STATUS from the amplifier
         self.amp_frames += 1
         self.amp = {'amp_spool_position': s['ServoSt_SpoolPosition'],
                     'amp_watchdog_tripped': bool(round(s['ServoSt_WatchdogTripped'])),
@@ -121,6 +133,8 @@ class ServoDriver(CanDriverNode):
         st.update(encode_errors=self.encode_errors, send_failures=self.send_failures,
                   amp_status_frames=self.amp_frames, in_process_commands=self.in_process)
         st.update(self.amp)
+        if self.core.estop_active:
+            return ERROR, 'E-stop active: spool 0, STOP', st
         if self.core.tripped:
             return ERROR, 'servo watchdog tripped: no command, spool 0 sent', st
         if self.amp.get('amp_watchdog_tripped') or self.amp.get('amp_status'):
