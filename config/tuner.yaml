@@ -25,8 +25,9 @@ tuner:
     kd_max: 0.5
     mutation_max: 0.5                # A of eq. (18)
     mutation_control: 0.25           # delta of eq. (18)
-    mutation_scale: 0.05             # Gaussian step, fraction of each gene's range
-    selection_quantile: 0.1          # fitness transform f = 1/(1 + (J - J_best)/(Q_q(J) - J_best))
+    mutation_scale: 0.1              # Gaussian step, fraction of each gene's range (0.05 on the camel
+                                     # function; the PID landscape needs more exploration)
+    selection_quantile: 0.25         # fitness transform f = 1/(1 + (J - J_best)/(Q_q(J) - J_best))
     crossover_rate: 0.8              # traditional GA only
     mutation_rate: 0.05              # traditional GA only
     # --- objective J = w_e mean|e| + w_de mean|de/dt| + w_iae IAE + w_os overshoot-IAE

@@ -102,10 +102,24 @@ def pid_problem(scenario, horizon_s, control_dt_s):
     return PopulationEvaluator(sc, None, duration_s=min(horizon_s, sc.duration_s), control_dt_s=control_dt_s)
 
 
-def tuner_bounds():
+def tuner_params() -> dict:
     import yaml
-    p = yaml.safe_load((ROOT / 'config' / 'tuner.yaml').read_text())['tuner']['ros__parameters']
+    return yaml.safe_load((ROOT / 'config' / 'tuner.yaml').read_text())['tuner']['ros__parameters']
+
+
+def tuner_bounds():
+    p = tuner_params()
     return {k: (p[f'{k}_min'], p[f'{k}_max']) for k in ('kp', 'ki', 'kd')}
+
+
+def tuner_ga_params(name):
+    """The GA parameters the online tuner uses (config/tuner.yaml)."""
+    p = tuner_params()
+    if name == 'improved':
+        keys = ('selection_quantile', 'mutation_max', 'mutation_control', 'mutation_scale')
+    else:
+        keys = ('selection_quantile', 'crossover_rate', 'mutation_rate')
+    return {k: p[k] for k in keys}
 
 
 def penalised(ev):
@@ -127,7 +141,11 @@ def bench_pid(scenarios, pop, generations, horizon_s, control_dt_s, seed=0):
     b = list(bounds.values())
     budget = pop * (generations + 1)
     out = {'population': pop, 'generations': generations, 'evaluation_budget': budget,
-           'horizon_s': horizon_s, 'bounds': bounds, 'scenarios': {}}
+           'horizon_s': horizon_s, 'bounds': bounds, 'seed': seed,
+           'ga_params': {n: tuner_ga_params(n) for n in ('improved', 'traditional')},
+           'note': 'each candidate costs one sea-run and one calm-step simulation; the budget counts '
+                   'candidates; final figures are re-scored with the same model',
+           'scenarios': {}}
     for sc in scenarios:
         ev = pid_problem(sc, horizon_s, control_dt_s)
         obj = penalised(ev)
@@ -136,7 +154,8 @@ def bench_pid(scenarios, pop, generations, horizon_s, control_dt_s, seed=0):
         res['default_gains'] = _pid_row(final_scores(ev, g0), 0, g0, 1, 0.0)
         for name, mod in (('improved', improved_ga), ('traditional', traditional_ga)):
             t0 = time.perf_counter()
-            r = mod.run(obj, b, population_size=pop, max_generations=generations, seed=seed)
+            r = mod.run(obj, b, population_size=pop, max_generations=generations, seed=seed,
+                        **tuner_ga_params(name))
             wall = time.perf_counter() - t0
             res[name] = _pid_row(final_scores(ev, r.best_x), 0, r.best_x, r.evaluations, wall)
             res[name]['history'] = [_num(h.best_so_far_value) for h in r.history]

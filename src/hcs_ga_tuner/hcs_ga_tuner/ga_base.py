@@ -13,7 +13,7 @@ We use the shift- and scale-free inverse
     f(i) = 1 / (1 + (J(i) - J_best) / s),   s = Q_q(J) - J_best
 
 with Q_q the q-quantile of the population's objective values (``selection_quantile``,
-default q = 0.1; s falls back to max(J) - J_best, and f = 1 for all when every J is
+default q = 0.25; s falls back to max(J) - J_best, and f = 1 for all when every J is
 equal), so the best individual has f = 1, the individual at the q-quantile f = 0.5,
 and f -> 0 for much worse ones. q sets the selection pressure (q = 0.5: the median
 gets 0.5; smaller q: stronger). It does not depend on the sign or unit of J (the camel function's
@@ -33,7 +33,7 @@ from hcs_common.config import ConfigError
 Objective = Callable[[np.ndarray], np.ndarray]
 
 
-SELECTION_QUANTILE = 0.1
+SELECTION_QUANTILE = 0.25
 
 
 def fitness_from_objective(values, quantile: float = SELECTION_QUANTILE) -> np.ndarray:

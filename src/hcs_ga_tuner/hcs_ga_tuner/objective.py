@@ -207,6 +207,9 @@ class PopulationEvaluator:
         self.duration_s = duration_s
         self.control_dt_s = check_float(control_dt_s, 'control_dt_s', SOURCE, 0.0, lo_exclusive=True)
         self.seed = int(seed)
+        if params is None:   # read config/plant.yaml once, not on every batch
+            from hcs_plant_sim.params import load_plant_params
+            params = load_plant_params()
         self.params = params
         if signal not in ('truth', 'measurement'):
             raise ConfigError(SOURCE, 'signal', f"must be 'truth' or 'measurement', got {signal!r}")
