@@ -13,7 +13,8 @@ rope:
   axial_stiffness_n: 1.1e+8                  # source: assumption, EA of a 48 mm wire rope (manufacturer tables)
   damping_time_s: 0.006                     # source: assumption, Kelvin-Voigt c = eta*EA/L; ~3 % axial damping ratio at 22 m / 30 t (steel wire 2-5 %)
   slack_threshold_n: 0.0                    # source: definition, tension <= this is reported as slack rope
-  max_length_m: 300.0                       # source: assumption, drum capacity
+  max_length_m: 300.0                       # source: assumption, drum capacity (paying out stops there)
+  min_length_m: 0.5                         # source: assumption, two-block limit: the payload at the boom-tip sheave (hoisting stops there)
 
 winch:
   drum_radius_m: 0.6                        # source: assumption, D/d = 25 for 48 mm rope (EN 13001 / DNV-ST-0378 minimum 18-25)
@@ -26,7 +27,7 @@ winch:
   friction_dynamic_n: 2000.0                # source: assumption, eq. (12) mu_d*f_n lumped, rope side
   stribeck_static_velocity_mps: 0.005       # source: assumption, eq. (12) v_s
   stribeck_dynamic_velocity_mps: 0.02       # source: assumption, eq. (12) v_d
-  brake_holding_force_n: 900000.0           # source: assumption, brake capacity as rope pull: 3 x static load (DNV lifting appliances 1.5-2.5 x SWL, chosen with margin)
+  brake_holding_force_n: 1.5e+6             # source: assumption, brake capacity as rope pull: 5 x static load, above load + the drive's full pull (294 kN + c_r x 320 bar = 1.09 MN) with margin
 
 valve:
   natural_frequency_hz: 80.0                # source: paper Table 1

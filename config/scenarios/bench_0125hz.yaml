@@ -40,6 +40,7 @@ plant_overrides:
     axial_stiffness_n: 5.0e+4     # 3 mm synthetic line (assumption)
     damping_time_s: 0.01
     max_length_m: 5.0
+    min_length_m: 0.1
   winch:
     drum_radius_m: 0.05
     drum_inertia_kgm2: 0.005
@@ -49,7 +50,7 @@ plant_overrides:
     viscous_damping_nms_per_rad: 1.0e-4
     friction_static_n: 2.0
     friction_dynamic_n: 1.5
-    brake_holding_force_n: 300.0
+    brake_holding_force_n: 2500.0   # holds load + the drive's full pull (98 N + c_r x 90 bar = 1.9 kN)
   valve:
     rated_flow_m3ps: 2.0e-4       # 12 l/min -> ~1 m/s rope speed
     rated_pressure_drop_pa: 7.5e+6

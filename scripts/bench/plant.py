@@ -129,6 +129,49 @@ def ivp_compare(sc, dur, seg=0.05):
     return wall_ref / wall_ours, wall_ours, wall_ref, dict(zip(keys, dev.tolist())), dict(zip(keys, rng.tolist()))
 
 
+def _figures(r, sc):
+    from hcs_common.metrics import compensating_window, compensation_ratio, rms
+    m = compensating_window(r.t_s, r.compensating[0])
+    tr = {k: v[0][m] for k, v in r.truth.items()}
+    return {
+        'compensation_ratio': float(compensation_ratio(tr['relative_velocity_mps'], sc.setpoint_mps,
+                                                       tr['crane_tip_vz_mps'], tr['target_deck_vz_mps'])),
+        'rms_error_mps': float(rms(tr['relative_velocity_mps'] - sc.setpoint_mps)),
+        'max_tension_n': float(np.max(tr['rope_tension_n'])),
+    }
+
+
+def convergence(names, dur):
+    """Scenario figures at physics steps 5 ms and 2.5 ms (control 5 ms), with the
+    controller's own law and config/controller.yaml gains when hcs_controller is
+    importable (else the local PI law)."""
+    try:
+        from hcs_controller.law import HeaveControlLaw
+        from hcs_controller.settings import settings_from_yaml
+        base = settings_from_yaml(ROOT / 'config' / 'controller.yaml')
+        law_name = 'hcs_controller HeaveControlLaw (config/controller.yaml)'
+    except Exception:  # noqa: BLE001 - the plant bench must not depend on the controller
+        HeaveControlLaw = None
+        law_name = 'local PI (kp 0.3, ki 0.3)'
+    out = {'law': law_name}
+    for name in names:
+        sc = load_scenario(name)
+        figs = {}
+        for h in (0.005, 0.0025):
+            if HeaveControlLaw is not None:
+                st = dict(base)
+                st['setpoint_mps'] = sc.setpoint_mps
+                st['setpoint_ramp_mps2'] = sc.setpoint_ramp_mps2
+                law = HeaveControlLaw(st, n=1)
+            else:
+                law = PiLaw(0.3, 0.3, 1, sc.setpoint_mps, sc.setpoint_ramp_mps2)
+            figs[h] = _figures(run_closed_loop(sc, law, 1, duration_s=dur, max_step_s=h), sc)
+        out[name] = {k: {'h5ms': figs[0.005][k], 'h2_5ms': figs[0.0025][k],
+                         'rel_change': abs(figs[0.005][k] - figs[0.0025][k]) / abs(figs[0.0025][k])}
+                     for k in figs[0.005]}
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--quick', action='store_true', help='shorter runs (solve_ivp over 10 s)')
@@ -142,12 +185,14 @@ def main(argv=None):
         'batch64_60s_wall_s': closed_loop_wall(sc, 64, 60.0),
     }
     ratio, w_ours, w_ref, dev, rng = ivp_compare(sc, 10.0 if args.quick else 60.0)
+    conv = convergence(('paper_case1', 'paper_case2'), 30.0 if args.quick else 60.0)
     base1 = baseline_op_ns()
     res.update({
         'solve_ivp_ratio': ratio, 'solve_ivp_wall_s': w_ref, 'ours_wall_s': w_ours,
         'solve_ivp_duration_s': 10.0 if args.quick else 60.0,
         'solve_ivp_max_deviation': dev, 'solve_ivp_signal_range': rng,
         'baseline_numpy_mul64_ns': 0.5 * (base0 + base1),
+        'convergence_halving_step': conv,
         'targets': {'ga_pop50_30s_wall_s': 1.0, 'batch64_60s_wall_s': 3.0},
         'scenario': sc.name, 'python': platform.python_version(),
         'date_utc': _dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds'),
@@ -167,6 +212,11 @@ def main(argv=None):
         ('solve_ivp_ratio (Radau / ours)', f"{ratio:.1f} x  ({w_ref:.2f} s / {w_ours:.3f} s)", ''),
     ]
     rows += [(f'  max deviation {k}', f'{v:.3g}', f'range {rng[k]:.3g}') for k, v in dev.items()]
+    rows.append((f"convergence law: {conv['law']}", '', ''))
+    for name in ('paper_case1', 'paper_case2'):
+        for k, v in conv[name].items():
+            rows.append((f'  {name} {k} 5 / 2.5 ms', f"{v['h5ms']:.5g} / {v['h2_5ms']:.5g}",
+                         f"change {100 * v['rel_change']:.3f} % (< 0.5 %)"))
     rows.append(('baseline numpy mul (64,)', f"{res['baseline_numpy_mul64_ns']:.0f} ns", 'same run'))
     if 'load_average' in res:
         rows.append(('load average (1 min)', f"{res['load_average']:.2f}", f'{__import__("os").cpu_count()} cpus'))

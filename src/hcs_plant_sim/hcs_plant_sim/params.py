@@ -49,6 +49,7 @@ PLANT_SCHEMA = Schema({
         'damping_time_s': non_negative(),
         'slack_threshold_n': non_negative(),
         'max_length_m': positive(),
+        'min_length_m': positive(),
     }),
     'winch': Schema({
         'drum_radius_m': positive(),
@@ -116,6 +117,9 @@ def validate_plant(data: dict, source) -> dict:
     if h['accumulator_initial_pa'] <= h['accumulator_precharge_pa']:
         raise ConfigError(source, 'hydraulics.accumulator_initial_pa',
                           'must be above accumulator_precharge_pa (gas volume < total volume)')
+    r = params['rope']
+    if r['min_length_m'] >= r['max_length_m']:
+        raise ConfigError(source, 'rope.min_length_m', 'must be below rope.max_length_m')
     w = params['winch']
     if w['stribeck_dynamic_velocity_mps'] <= w['stribeck_static_velocity_mps']:
         raise ConfigError(source, 'winch.stribeck_dynamic_velocity_mps',

@@ -164,6 +164,7 @@ class BatchPlant:
         self.v0, self.p0, self.n_poly = hy['accumulator_volume_m3'], hy['accumulator_precharge_pa'], hy['polytropic_index']
         self.valve_fn, self.valve_zeta = va['natural_frequency_hz'], va['damping_ratio']
         self.slack_n = P['rope']['slack_threshold_n']
+        self.l_min, self.l_max = P['rope']['min_length_m'], P['rope']['max_length_m']
         # kinematics of the vessels' points
         sea = _build_sea(self.scenario, self.seeds)
         self.sea = sea
@@ -269,8 +270,12 @@ class BatchPlant:
         """Advance every plant by duration_s with the spool command held (ZOH).
 
         spool_command: scalar or (N,), clipped to [-1, 1] (non-finite -> 0)."""
-        cmd = np.broadcast_to(np.asarray(spool_command, dtype=float), (self.n,))
-        cmd = np.clip(np.where(np.isfinite(cmd), cmd, 0.0), -1.0, 1.0)
+        cmd = np.asarray(spool_command, dtype=float)
+        if cmd.shape != (self.n,):
+            cmd = np.broadcast_to(cmd, (self.n,))
+        if not np.isfinite(cmd).all():
+            cmd = np.where(np.isfinite(cmd), cmd, 0.0)        # non-finite -> 0
+        cmd = np.minimum(np.maximum(cmd, -1.0), 1.0)
         k = max(1, int(math.ceil(duration_s / self.max_step_s - 1e-9)))
         h = duration_s / k
         zoh = self._valve(h)
@@ -388,8 +393,14 @@ class BatchPlant:
         V[0, 0] = vx + dvx + dve * ex
         V[1, 0] = vy + dvy + dve * ey
         V[2, 0] = vz + dvz + dve * ez
-        self.L[0] = L + (r_l + a * du)
-        self.u[0] = u + du
+        L = L + (r_l + a * du)
+        u = u + du
+        if L < self.l_min:
+            L, u = self.l_min, max(u, 0.0)          # two-block end stop
+        elif L > self.l_max:
+            L, u = self.l_max, min(u, 0.0)          # drum capacity end stop
+        self.L[0] = L
+        self.u[0] = u
         self.p[0] = p + dp
         self.xs[0], self.vs[0] = xn, vn
         qp = self.q_pump * min(max((self.p_cut - ps) / self.p_band, 0.0), 1.0)
@@ -503,8 +514,16 @@ class BatchPlant:
         dv = (rv - q_t * rp) / (1.0 + a * q_t)
         self.P = P + rp + a * dv + dpe * e
         self.V = V + dv + dve * e
-        self.L = L + (r_l + a * du)
-        self.u = u + du
+        L = L + (r_l + a * du)
+        u = u + du
+        if L.min() < self.l_min or L.max() > self.l_max:
+            # two-block / drum-capacity end stops: the drum stops there (rope cannot
+            # go shorter / longer), only motion away from the stop is allowed
+            lo, hi = L < self.l_min, L > self.l_max
+            u = np.where(lo, np.maximum(u, 0.0), np.where(hi, np.minimum(u, 0.0), u))
+            L = np.minimum(np.maximum(L, self.l_min), self.l_max)
+        self.L = L
+        self.u = u
         self.p = p + dp
         self.xs, self.vs = xn, vn
         # supply: accumulator gas volume (explicit), pump compensator

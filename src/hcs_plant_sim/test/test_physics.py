@@ -103,3 +103,14 @@ def test_energy_conserved_without_losses():
     ref = max(ke)                         # the energy being exchanged
     drift = np.max(np.abs(np.array(es) - e0))
     assert drift < 0.001 * ref, (drift, ref)
+
+
+def test_brake_holds_against_full_spool_and_rope_end_stops():
+    pl = BatchPlant(None, make_scenario(initial_rope_length_m=5.0), n=2)
+    pl.set_brake(True)
+    pl.step(np.array([1.0, -1.0]), 2.0)          # full hoist / full pay-out on the brake
+    assert np.all(pl.u == 0.0) and np.all(pl.L == 5.0)
+    pl.set_brake(False)
+    pl.step(np.array([1.0, 0.0]), 5.0)           # hoist into the two-block stop
+    assert pl.L[0] == pl.l_min and pl.finite().all()
+    assert pl.truth()['rope_tension_n'][0] > 0.0

@@ -1,0 +1,40 @@
+"""run_closed_loop follows the scenario's controller_timeline and calls the law in every mode."""
+import numpy as np
+
+from hcs_plant_sim.closed_loop import run_closed_loop
+from hcs_plant_sim.scenario import load_scenario
+
+
+class RecordingLaw:
+    """Outputs 0.2 hoist in every mode: the plant must still hold the load on the brake
+    outside COMPENSATING (the law decides, the brake protects)."""
+
+    def __init__(self, n):
+        self.n = n
+        self.modes = []
+
+    def reset(self):
+        self.modes.clear()
+
+    def step(self, sensors, dt_s, mode):
+        assert set(('relative_velocity_mps', 'heave_m', 'rope_speed_mps')) <= set(sensors)
+        assert sensors['relative_velocity_mps'].shape == (self.n,)
+        self.modes.append(mode)
+        return np.full(self.n, 0.2)
+
+
+def test_timeline_modes_and_brake():
+    sc = load_scenario('bench_05hz')         # IDLE 0-16 s, COMPENSATING 16-41 s
+    law = RecordingLaw(2)
+    r = run_closed_loop(sc, law, 2, duration_s=20.0, control_dt_s=0.01)
+    t = r.t_s
+    assert len(law.modes) == t.size
+    modes = np.array(law.modes)
+    assert set(modes[t <= 15.99]) == {'IDLE'}
+    assert set(modes[t > 16.02]) == {'COMPENSATING'}
+    assert not r.compensating[:, t <= 15.99].any() and r.compensating[:, t > 16.02].all()
+    # brake held the drum while IDLE, released while COMPENSATING (hoisting at 0.2 spool)
+    assert np.all(r.truth['rope_speed_mps'][:, t <= 15.99] == 0.0)
+    assert np.all(r.truth['rope_speed_mps'][:, t > 17.0] < -0.05)
+    assert np.all(r.setpoint_mps[:, t > 16.02] == sc.setpoint_mps)
+    assert r.output.shape == r.measurement_mps.shape == (2, t.size)
