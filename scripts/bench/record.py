@@ -43,6 +43,15 @@ def _cpu_s(pid: int) -> float:
         return float('nan')
 
 
+def cpu_pressure() -> float | None:
+    """/proc/pressure/cpu 'some avg60': % of time runnable tasks waited for a CPU."""
+    try:
+        line = Path('/proc/pressure/cpu').read_text().splitlines()[0]
+        return float(dict(kv.split('=') for kv in line.split()[1:])['avg60'])
+    except (OSError, KeyError, ValueError, IndexError):
+        return None
+
+
 def throughput(tmp: Path, write: bool, a) -> dict:
     stats = tmp / f'stats_{int(write)}.json'
     out = tmp / f'bench_{int(write)}.mcap'
@@ -58,7 +67,7 @@ def throughput(tmp: Path, write: bool, a) -> dict:
                 '-m', 'hcs_bag.testing_pub', '--node-name', f'bench_pub{h}', '--prefix', f'/bench/p{h}_',
                 '--topics', str(len(idx)), '--rate', str(a.rate), '--duration', str(a.duration),
                 '--size', '100', '--report', str(tmp / f'pub{h}_{int(write)}.json'),
-                '--wait-timeout', '60', '--start-at', f'{start_at:.3f}']))
+                '--wait-timeout', '60', '--start-at', f'{start_at:.3f}', '--depth', str(a.pub_depth)]))
         # CPU is measured over the publishing period (after the subscriptions matched)
         wait_for(lambda: all(f'recording /bench/p{h}_0 ' in rec.log_text() for h in (0, 1)), 60,
                  what='recorder subscribed')
@@ -86,6 +95,7 @@ def throughput(tmp: Path, write: bool, a) -> dict:
     res = {'published': published, 'recorded' if write else 'received': got,
            'drops': published - got, 'message_lost_events': s['message_lost_events'],
            'msgs_per_s': got / span, 'offered_msgs_per_s': published / max(elapsed),
+           'received_per_topic': s['received_per_topic'],
            'span_s': span, 'recorder_lag_s': (s['last_rx_ns'] - max(last)) / 1e9,
            'recorder_cpu_share': (cpu1 - cpu0) / (w1 - w0)}
     if write:
@@ -139,6 +149,9 @@ def table(r: dict) -> str:
             ('recorder CPU (1 core)', f'{100 * b["recorder_cpu_share"]:.0f} %',
              f'{100 * w["recorder_cpu_share"]:.0f} %')]
     lines = [f'{a:<24}{x:>22}{y:>14}' for a, x, y in rows]
+    lines.append(f'machine: {r["cpus"]} CPUs, load {r["load_avg_1min"]["start"]:.1f} -> '
+                 f'{r["load_avg_1min"]["end"]:.1f}, CPU pressure (avg60) '
+                 f'{r["cpu_pressure_some_avg60_pct"]["start"]} -> {r["cpu_pressure_some_avg60_pct"]["end"]} %')
     lines.append(f'target: >= {r["target_msgs_per_s"]} msgs/s with 0 drops -> '
                  f'{"MET" if r["target_met"] else "NOT MET"}')
     lines.append(f'player timing error over {p["messages"]} msgs: p50 {p["error_p50_ms"]:.2f} ms, '
@@ -153,8 +166,12 @@ def main() -> int:
     ap.add_argument('--topics', type=int, default=10)
     ap.add_argument('--rate', type=float, default=2000.0, help='Hz per topic')
     ap.add_argument('--executor', default='events', choices=('events', 'single'))
+    ap.add_argument('--pub-depth', type=int, default=10000,
+                    help='publisher history depth (reliable, keep last): how long a starved '
+                         'recorder may fall behind before samples are overwritten')
     ap.add_argument('--out', type=Path, default=OUT)
     a = ap.parse_args()
+    load0, psi0 = os.getloadavg()[0], cpu_pressure()
     with tempfile.TemporaryDirectory(prefix='hcs_bench_record_') as d:
         tmp = Path(d)
         base = throughput(tmp, False, a)
@@ -163,7 +180,9 @@ def main() -> int:
     result = {
         'duration_s': a.duration, 'topics': a.topics, 'rate_hz_per_topic': a.rate,
         'message_bytes': 100, 'executor': a.executor, 'cpus': os.cpu_count(),
-        'load_avg_1min': os.getloadavg()[0],
+        'publisher_depth': a.pub_depth,
+        'load_avg_1min': {'start': load0, 'end': os.getloadavg()[0]},
+        'cpu_pressure_some_avg60_pct': {'start': psi0, 'end': cpu_pressure()},
         'msgs_per_s': rec['msgs_per_s'], 'mb_per_s': rec['mb_per_s'], 'drops': rec['drops'],
         'baseline_msgs_per_s': base['msgs_per_s'], 'baseline_drops': base['drops'],
         'target_msgs_per_s': 20000,

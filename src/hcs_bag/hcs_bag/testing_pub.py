@@ -30,6 +30,7 @@ def main(argv=None) -> int:
     ap.add_argument('--start-delay', type=float, default=0.0, help='create the topics this late')
     ap.add_argument('--start-at', type=float, default=0.0,
                     help='wall time (epoch s) of the first message, to synchronise publishers')
+    ap.add_argument('--depth', type=int, default=1000, help='publisher history depth (keep last)')
     ap.add_argument('--report', default='')
     ap.add_argument('--node-name', default='testing_pub')
     args = ap.parse_args(argv)
@@ -60,7 +61,7 @@ def main(argv=None) -> int:
             return serialize_message(m)
     time.sleep(args.start_delay)
     topics = [f'{args.prefix}{i}' for i in range(args.topics)]
-    pubs = [node.create_publisher(Cls, t, QoSProfile(depth=1000)) for t in topics]
+    pubs = [node.create_publisher(Cls, t, QoSProfile(depth=args.depth)) for t in topics]
     counts = {t: 0 for t in topics}
     first_wall = last_wall = None
     try:
