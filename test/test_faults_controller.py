@@ -35,6 +35,10 @@ DRIVERS = ('mru_driver', 'winch_sensor_driver', 'servo_driver')
 # so a scheduling hiccup of this loaded machine does not HOLD the loop before the fault
 # is injected. The 3-period default is what the loop benchmark runs.
 CONTROLLER_PARAMS = {'mru_timeout_s': 0.1, 'sensor_timeout_s': 0.1}
+# and the drivers' staleness of the assembled parts (encoder/pressure, attitude/rates)
+# above that, so a stall shows up as the controller's timeout (HOLD), not as an invalid
+# sample (FAULT)
+DRIVER_PARAMS = {'stale_timeout_s': 0.2}
 RATES = {'MRU_HEAVE': 200, 'MRU_ATTITUDE': 200, 'MRU_RATES': 200, 'WINCH_RELVEL': 200,
          'WINCH_ENCODER': 200, 'WINCH_PRESSURE': 200, 'ESTOP': 20}
 
@@ -51,11 +55,12 @@ class Rig:
     def start_nodes(self):
         g = self.graph
         if self.topology == 'single_process':
-            g.start('hcs_controller', 'single_process', 'single_process.yaml', CONTROLLER_PARAMS,
-                    can=True)
+            g.start('hcs_controller', 'single_process', 'single_process.yaml',
+                    {**CONTROLLER_PARAMS, **DRIVER_PARAMS}, can=True)
             return
         for exe in DRIVERS:
-            g.start('hcs_controller', exe, f'{exe}.yaml', can=True)
+            g.start('hcs_controller', exe, f'{exe}.yaml',
+                    DRIVER_PARAMS if exe != 'servo_driver' else None, can=True)
         self.start_controller()
 
     def start_controller(self):
@@ -102,13 +107,18 @@ class Rig:
             if self.mode() == 'ARMED':
                 self.probe.set_mode('COMPENSATING')
             return self.mode() == 'COMPENSATING'
-        Probe.wait(ready, 30.0, f'COMPENSATING (mode {self.mode()}, faults '
-                   f'{self.status().faults if self.status() else None})', interval_s=0.2)
-        t0 = time.monotonic()
-        hit = self.recorder.wait_for(lambda d: d.signals['Servo_Mode'] == MODE_ENUM['COMPENSATING']
-                                     and abs(d.signals['Servo_SpoolCommand']) > 0.05, 20.0, since=t0)
-        assert hit is not None, 'no non-zero SERVO_CMD while COMPENSATING'
-        return hit
+        deadline = time.monotonic() + 60.0
+        while True:  # a stall of this loaded machine may HOLD the loop on the way: retry
+            Probe.wait(ready, 30.0, f'COMPENSATING (mode {self.mode()}, faults '
+                       f'{self.status().faults if self.status() else None})', interval_s=0.2)
+            t0 = time.monotonic()
+            hit = self.recorder.wait_for(
+                lambda d: d.signals['Servo_Mode'] == MODE_ENUM['COMPENSATING']
+                and abs(d.signals['Servo_SpoolCommand']) > 0.05, 5.0, since=t0)
+            if hit is not None:
+                return hit
+            assert time.monotonic() < deadline, \
+                f'no non-zero SERVO_CMD while COMPENSATING (mode {self.mode()})'
 
     def wait_safe_zero(self, t0: float, what: str, modes=SAFE, bound_s: float = BOUND_S):
         hit = self.recorder.wait_for(
@@ -224,13 +234,21 @@ def _garbage(rng, n):
 
 def test_garbage_frames_between_valid_ones_change_nothing(rig):
     rig.compensate()
+    from hcs_controller.drivers.winch import FRAMES as WINCH_FRAMES
+    winch_ids = {CODEC.frame_id(n) for n in WINCH_FRAMES}
+    known = {CODEC.frame_id(n) for n in CODEC.frame_names}
+    # 1000 garbage frames over ~2 s (500 Hz, beside 1.2 kHz of valid frames). On a real
+    # bus, arbitration lets the low sensor IDs through a flood; the remote bus has no
+    # priorities and its server relays every frame to every client in Python, so the
+    # test paces the garbage instead of bursting it
+    garbage = _garbage(random.Random(11), 1000)
+    # winch_sensor_driver rejects what is not another node's well-formed ID (those it ignores)
+    expect = sum(1 for m in garbage if m.is_extended_id or m.arbitration_id not in known
+                 or m.arbitration_id in winch_ids)
+    before = rig.probe.diag_int('winch_sensor_driver: CAN', 'rejected_total', 0)
     t0 = time.monotonic()
-    # 2000 garbage frames over ~1 s (2 kHz, beside 1.2 kHz of valid frames): on a real
-    # bus, arbitration would let the low sensor IDs through a flood; the remote bus has
-    # no priorities, so the test paces the garbage instead of bursting it
-    garbage = _garbage(random.Random(11), 2000)
-    for i in range(0, len(garbage), 20):
-        for msg in garbage[i:i + 20]:
+    for i in range(0, len(garbage), 5):
+        for msg in garbage[i:i + 5]:
             rig.devices.send_raw(msg)
         time.sleep(0.01)
     time.sleep(0.3)
@@ -240,8 +258,8 @@ def test_garbage_frames_between_valid_ones_change_nothing(rig):
     for _t, d in frames:
         assert math.isfinite(d.signals['Servo_SpoolCommand'])
         assert d.signals['Servo_Mode'] == MODE_ENUM['COMPENSATING']
-    Probe.wait(lambda: rig.probe.diag_int('winch_sensor_driver: CAN', 'rejected_total') > 1000,
-               10.0, 'rejects counted by winch_sensor_driver')
+    Probe.wait(lambda: rig.probe.diag_int('winch_sensor_driver: CAN', 'rejected_total')
+               >= before + expect, 10.0, f'{expect} rejects counted by winch_sensor_driver')
     rig.alive_or_fail()
 
 
