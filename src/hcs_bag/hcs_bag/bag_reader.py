@@ -30,7 +30,7 @@ class BagError(Exception):
 
     def __init__(self, path: str, offset: int, reason: str):
         self.path, self.offset, self.reason = path, offset, reason
-        super().__init__(f'{path}: {reason} (at byte offset {offset})')
+        super().__init__(f'{path}: {reason}' + (f' (at byte offset {offset})' if offset >= 0 else ''))
 
 
 @dataclass
@@ -90,7 +90,7 @@ def scan(path: str, strict: bool = True, report: ScanReport | None = None) -> It
     try:
         fh = open(path, 'rb')
     except OSError as exc:
-        raise BagError(path, 0, f'cannot open: {exc.strerror}') from None
+        raise BagError(path, -1, f'cannot open: {exc.strerror}') from None
     with fh:
         size = os.fstat(fh.fileno()).st_size
         rep.size = size

@@ -320,7 +320,8 @@ def _tuner_in(run: RunData, t0, t1) -> dict:
     gens = np.unique(tu['generation'][m])
     return {'reports': int(m.sum()), 'generations': int(len(gens)),
             'last_generation': int(gens.max()) if len(gens) else None,
-            'best_fitness': _num(np.nanmin(tu['best_fitness'][m])) if m.any() else None,
+            'best_fitness': _num(np.nanmin(tu['best_fitness'][m]))
+            if np.isfinite(tu['best_fitness'][m]).any() else None,
             'applied': applied}
 
 
