@@ -293,6 +293,9 @@ def test_bus_error_reconnect(rig):
     ('winch_sensor_driver', 'dbc_file:=/nonexistent/hcs.dbc', 'DBC file not found'),
     ('mru_driver', 'can_interface:=carrier_pigeon', "unknown CAN interface 'carrier_pigeon'"),
     ('servo_driver', 'dbc_file:=CORRUPT', 'cannot be parsed'),
+    ('servo_driver', 'watchdog_timeout_s:=-1.0', 'watchdog_timeout_s'),
+    ('mru_driver', 'stale_timeout_s:=.nan', 'stale_timeout_s'),
+    ('winch_sensor_driver', "can_channel:=''", 'can_channel'),
 ])
 def test_bad_config_is_one_clear_line_and_exit_2(tmp_path, exe, override, needle):
     if override == 'dbc_file:=CORRUPT':
