@@ -17,7 +17,7 @@ controller:
     derivative_filter_tc_s: 0.04
     # --- output: normalised spool command, +1 = full opening hoisting
     output_limit: 1.0
-    max_output_step: 0.05          # per control period (0.05 at 200 Hz = full scale in 0.1 s)
+    max_output_step: 0.02          # per control period: 4 /s at 200 Hz, i.e. rope acceleration <= K x 4 ~ 1 g (paying out faster than g slackens the rope)
     # --- setpoint: relative velocity payload - deck, lowering < 0 (paper Table 1: 0.3 m/s)
     setpoint_mps: -0.3
     setpoint_ramp_mps2: 0.15
