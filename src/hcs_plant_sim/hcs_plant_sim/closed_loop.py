@@ -64,11 +64,19 @@ def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
         plant.reset()
     law.reset()
     keys = tuple(record)
-    buf = {k: np.empty((steps, n), dtype=bool if k == 'rope_slack' else float) for k in keys}
+    # only the state is recorded per step; the truth fields are computed from it once
+    # at the end (plant.truth_from_states, vectorised over time): the same values
+    # truth() gives, at a fraction of the per-step cost
+    s_P = np.empty((steps, 3, n))
+    s_V = np.empty((steps, 3, n))
+    s_L = np.empty((steps, n))
+    s_u = np.empty((steps, n))
+    s_p = np.empty((steps, n))
+    s_x = np.empty((steps, n))
     sp_buf = np.empty((steps, n))
     meas_buf = np.empty((steps, n))
     out_buf = np.empty((steps, n))
-    comp_buf = np.empty((steps, n), dtype=bool)
+    comp_buf = np.empty(steps, dtype=bool)
     t = np.empty(steps)
     modes = []
     timeline = scenario.controller_timeline
@@ -76,28 +84,34 @@ def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
     mode = timeline[0]['mode']
     brake_mode = None
     sp_value = float(scenario.setpoint_mps)
+    comp = False
     for i in range(steps):
         t_now = i * control_dt_s
         while ti < len(timeline) and timeline[ti]['t_s'] <= t_now + 1e-9:
             mode = timeline[ti]['mode']
             ti += 1
             modes.append((timeline[ti - 1]['t_s'], mode))
+            comp = mode == 'COMPENSATING'
         if mode != brake_mode:
             plant.set_brake(mode not in _BRAKE_RELEASED)
             brake_mode = mode
         sens = plant.sensors()
-        cmd = np.asarray(law.step(sens, control_dt_s, mode), dtype=float)
-        plant.step(cmd, control_dt_s)
-        tr = plant.truth()
-        for k in keys:
-            buf[k][i] = tr[k]
-        comp = mode == 'COMPENSATING'
-        sp_buf[i] = sp_value if comp else 0.0
+        cmd = law.step(sens, control_dt_s, mode)
         meas_buf[i] = sens['relative_velocity_mps']
         out_buf[i] = cmd
+        plant.step(cmd, control_dt_s)
+        s_P[i] = plant.P
+        s_V[i] = plant.V
+        s_L[i] = plant.L
+        s_u[i] = plant.u
+        s_p[i] = plant.p
+        s_x[i] = plant.xs
+        sp_buf[i] = sp_value if comp else 0.0
         comp_buf[i] = comp
         t[i] = plant.t_s
-    truth = {k: v.T.copy() for k, v in buf.items()}
+    full = plant.truth_from_states(t, s_P, s_V, s_L, s_u, s_p, s_x)
+    truth = {k: full[k] for k in keys}
+    comp_nt = np.broadcast_to(comp_buf[None, :], (n, steps)).copy()
     return ClosedLoopResult(t_s=t, truth=truth, setpoint_mps=sp_buf.T.copy(),
                             measurement_mps=meas_buf.T.copy(), output=out_buf.T.copy(),
-                            compensating=comp_buf.T.copy(), modes=modes)
+                            compensating=comp_nt, modes=modes)

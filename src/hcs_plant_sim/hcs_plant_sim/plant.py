@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -104,6 +105,78 @@ def _build_sea(scenario, seeds):
                                   s['random_band_radps'], s['random_components'], seeds)
     return waves.spectrum_sea(s['hs_m'], s['tp_s'], s['gamma'], s['n_components'],
                               s['omega_min_radps'], s['omega_max_radps'], seeds)
+
+
+class _SensorSnapshot(Mapping):
+    """Lazily evaluated sensors() of one instant (state captured at creation)."""
+
+    __slots__ = ('_pl', '_kin', '_t', '_P', '_V', '_L', '_u', '_p', '_ps', '_xs', '_brake', '_vals')
+
+    def __init__(self, pl):
+        self._pl, self._kin, self._t = pl, pl._kin, pl.t_s
+        self._P, self._V, self._L, self._u, self._p = pl.P, pl.V, pl.L, pl.u, pl.p
+        self._ps, self._xs, self._brake = pl.ps, pl.xs, pl.brake
+        self._vals = {}
+
+    def __iter__(self):
+        return iter(SENSOR_KEYS)
+
+    def __len__(self):
+        return len(SENSOR_KEYS)
+
+    def __contains__(self, key):
+        return key in _SENSOR_SET
+
+    def _ch(self, d, name):
+        col = self._kin[d, :, self._pl.points.index[name]]
+        n = self._pl.n
+        return col if col.shape[0] == n else np.full(n, col[0])
+
+    def __getitem__(self, key):
+        v = self._vals.get(key)
+        if v is not None:
+            return v
+        pl = self._pl
+        cp = pl._cp
+        if key == 'heave_m':
+            v = self._ch(0, 'mru_z') - pl._mru_z0
+        elif key == 'heave_rate_mps':
+            v = cp(self._ch(1, 'mru_z'))
+        elif key == 'heave_accel_mps2':
+            (acc,) = pl.points.evaluate(self._t, (2,))
+            col = acc[:, pl.points.index['mru_z']]
+            v = col if col.shape[0] == pl.n else np.full(pl.n, col[0])
+        elif key in _ANGLE_KEYS:
+            d, name = _ANGLE_KEYS[key]
+            v = cp(self._ch(d, name))
+        elif key == 'relative_velocity_mps':
+            v = self._V[2] - self._ch(1, 'deck_z')
+        elif key == 'relative_distance_m':
+            v = np.maximum(self._P[2] - self._ch(0, 'deck_z'), 0.0)
+        elif key == 'rope_length_m':
+            v = cp(self._L)
+        elif key == 'rope_speed_mps':
+            v = cp(self._u)
+        elif key == 'drum_speed_radps':
+            v = self._u / pl.r_d
+        elif key == 'load_pressure_pa':
+            v = cp(self._p)
+        elif key in ('supply_pressure_pa', 'accumulator_pressure_pa'):
+            v = cp(self._ps)
+        elif key == 'spool_position':
+            v = cp(self._xs)
+        elif key == 'brake_engaged':
+            v = cp(self._brake)
+        else:
+            raise KeyError(key)
+        self._vals[key] = v
+        return v
+
+
+_ANGLE_KEYS = {'roll_rad': (0, 'roll'), 'pitch_rad': (0, 'pitch'), 'yaw_rad': (0, 'yaw'),
+               'roll_rate_radps': (1, 'roll'), 'pitch_rate_radps': (1, 'pitch'),
+               'yaw_rate_radps': (1, 'yaw')}
+_SENSOR_SET = frozenset(SENSOR_KEYS)
 
 
 class BatchPlant:
@@ -593,41 +666,60 @@ class BatchPlant:
             'sim_time_s': np.full(self.n, self.t_s),
         }
 
-    def sensors(self) -> dict:
-        """What the emulated devices measure (noise-free; devices.py adds errors)."""
-        o = self._outputs()
-        pos, vel, ix = o['pos'], o['vel'], o['ix']
-        deck_vz = vel[:, ix['deck_z']]
-        cp = self._cp
-        acc = o.get('acc')
-        if acc is None:
-            (acc,) = self.points.evaluate(self.t_s, (2,))
-            if acc.shape[0] != pos.shape[0]:
-                full = np.empty(pos.shape)
-                full[:] = acc
-                acc = full
-            o['acc'] = acc
-        return {
-            'heave_m': pos[:, ix['mru_z']] - self._mru_z0,
-            'heave_rate_mps': cp(vel[:, ix['mru_z']]),
-            'heave_accel_mps2': cp(acc[:, ix['mru_z']]),
-            'roll_rad': cp(pos[:, ix['roll']]),
-            'pitch_rad': cp(pos[:, ix['pitch']]),
-            'yaw_rad': cp(pos[:, ix['yaw']]),
-            'roll_rate_radps': cp(vel[:, ix['roll']]),
-            'pitch_rate_radps': cp(vel[:, ix['pitch']]),
-            'yaw_rate_radps': cp(vel[:, ix['yaw']]),
-            'relative_velocity_mps': self.V[2] - deck_vz,
-            'relative_distance_m': np.maximum(self.P[2] - pos[:, ix['deck_z']], 0.0),
-            'rope_length_m': cp(self.L),
-            'rope_speed_mps': cp(self.u),
-            'drum_speed_radps': self.u / self.r_d,
-            'load_pressure_pa': cp(self.p),
-            'supply_pressure_pa': cp(self.ps),
-            'accumulator_pressure_pa': cp(self.ps),
-            'spool_position': cp(self.xs),
-            'brake_engaged': cp(self.brake),
+    def sensors(self):
+        """What the emulated devices measure (noise-free; devices.py adds errors).
+
+        Keys SENSOR_KEYS, arrays (N,). For N > 1 a read-only mapping that computes each
+        entry on first access from a snapshot of the state (cheap when a law reads only
+        a few keys); for N = 1 a plain dict."""
+        snap = _SensorSnapshot(self)
+        if self.n == 1:
+            return {k: snap[k] for k in SENSOR_KEYS}
+        return snap
+
+    def truth_from_states(self, t_s, P, V, L, u, p, xs) -> dict:
+        """The truth() fields for recorded states, vectorised over time.
+
+        t_s (T,); P, V (T, 3, N); L, u, p, xs (T, N). Returns arrays (N, T) equal to
+        what truth() returns at those states (run_closed_loop records only the state
+        and calls this once at the end)."""
+        kin = self.points.evaluate_pv_many(t_s)                    # (T, 2, N|1, C)
+        ix = self.points.index
+        pos, vel = kin[:, 0], kin[:, 1]                             # (T, N|1, C)
+        n = P.shape[2]
+        tip = np.moveaxis(pos[:, :, 0:3], 2, 1)                     # (T, 3, N|1)
+        vtip = np.moveaxis(vel[:, :, 0:3], 2, 1)
+        D = P - tip
+        dx, dy, dz = D[:, 0], D[:, 1], D[:, 2]
+        d = np.sqrt(dx * dx + dy * dy + dz * dz)
+        W = V - vtip
+        sdot = (dx * W[:, 0] + dy * W[:, 1] + dz * W[:, 2]) / d - u
+        k = self.ea / L
+        tension = np.maximum(k * (d - L) + self.eta * k * sdot, 0.0)
+
+        def ch(arr, name):
+            return np.broadcast_to(arr[:, :, ix[name]], (arr.shape[0], n))
+        deck_vz = ch(vel, 'deck_z')
+        out = {
+            'wave_elevation_m': ch(pos, 'wave'),
+            'crane_tip_z_m': ch(pos, 'tip_z'),
+            'crane_tip_vz_mps': ch(vel, 'tip_z'),
+            'target_deck_z_m': ch(pos, 'deck_z'),
+            'target_deck_vz_mps': deck_vz,
+            'payload_z_m': P[:, 2],
+            'payload_vz_mps': V[:, 2],
+            'relative_velocity_mps': V[:, 2] - deck_vz,
+            'rope_length_m': L,
+            'rope_speed_mps': u,
+            'swing_alpha_rad': np.arccos(np.minimum(np.maximum(dx / d, -1.0), 1.0)),
+            'swing_beta_rad': np.arctan2(-dz, dy),
+            'load_pressure_pa': p,
+            'rope_tension_n': tension,
+            'spool_position': xs,
+            'rope_slack': tension <= self.slack_n,
+            'sim_time_s': np.broadcast_to(np.asarray(t_s, dtype=float)[:, None], (len(t_s), n)),
         }
+        return {key: np.ascontiguousarray(np.asarray(v).T) for key, v in out.items()}
 
     def mechanical_energy(self) -> np.ndarray:
         """Payload KE + PE + rope strain + drum KE + compressed-oil energy (J), (N,).

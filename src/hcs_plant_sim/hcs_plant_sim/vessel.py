@@ -161,6 +161,25 @@ class PointSet:
         v = np.einsum('nk,nkc->nc', sc, self._pv) + self._c2
         return v.reshape(v.shape[0], 2, self._nc).transpose(1, 0, 2)
 
+    def evaluate_pv_many(self, t_s) -> np.ndarray:
+        """evaluate_pv at many times: array (T, 2, N|1, C)."""
+        t = np.asarray(t_s, dtype=float)
+        out = np.empty((t.size, 2, self._pv.shape[0], self._nc))
+        step = max(1, 2_000_000 // max(1, self._pv.shape[0] * self._pv.shape[1]))
+        for i0 in range(0, t.size, step):
+            tt = t[i0:i0 + step]
+            if self._shared:
+                a = np.outer(tt, self._omega) + self._phase            # (T, K)
+                sc = np.concatenate([np.sin(a), np.cos(a)], axis=-1)  # (T, 2K)
+                v = sc @ self._pv0 + self._c2                          # (T, 2C)
+                out[i0:i0 + step] = v.reshape(tt.size, 2, 1, self._nc)
+            else:
+                a = tt[:, None, None] * self._omega[None] + self._phase[None]   # (T, N, K)
+                sc = np.concatenate([np.sin(a), np.cos(a)], axis=-1)
+                v = np.einsum('tnk,nkc->tnc', sc, self._pv) + self._c2
+                out[i0:i0 + step] = v.reshape(tt.size, -1, 2, self._nc).transpose(0, 2, 1, 3)
+        return out
+
     def evaluate(self, t_s: float, derivs=(0, 1)):
         """Returns a tuple of arrays (N, C) (or (1, C) for a shared sea), one per derivative."""
         a = self._omega * t_s + self._phase

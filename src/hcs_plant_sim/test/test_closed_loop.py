@@ -38,3 +38,20 @@ def test_timeline_modes_and_brake():
     assert np.all(r.truth['rope_speed_mps'][:, t > 17.0] < -0.05)
     assert np.all(r.setpoint_mps[:, t > 16.02] == sc.setpoint_mps)
     assert r.output.shape == r.measurement_mps.shape == (2, t.size)
+
+
+def test_recorded_truth_equals_per_step_truth():
+    """run_closed_loop computes truth from recorded states at the end: same as truth()."""
+    from hcs_plant_sim.plant import BatchPlant, TRUTH_KEYS
+    for name, seed in (('jonswap_ss4', [0, 1, 2]), ('paper_case1', 0)):
+        sc = load_scenario(name)
+        r = run_closed_loop(sc, RecordingLaw(3), 3, duration_s=3.0, seed=seed)
+        pl = BatchPlant(None, sc, n=3, seed=seed)
+        law = RecordingLaw(3)
+        law.reset()
+        for i, t in enumerate(r.t_s):
+            pl.set_brake(sc.mode_at(i * 0.005) != 'COMPENSATING')
+            pl.step(law.step(pl.sensors(), 0.005, 'X'), 0.005)
+            tr = pl.truth()
+            for k in TRUTH_KEYS:
+                assert np.allclose(r.truth[k][:, i], tr[k], rtol=1e-10, atol=1e-9), (name, k, i)
