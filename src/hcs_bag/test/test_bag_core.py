@@ -185,3 +185,28 @@ def test_split_by_duration(tmp_path):
     assert len(files) == 3
     per_file = [sum(1 for _ in Bag(f).messages()) for f in files]
     assert sum(per_file) == len(written) and per_file[:2] == [249, 250]
+
+
+def test_playback_plan_offset_filter_and_qos(tmp_path):
+    from hcs_bag.playback import due_wall_ns, load_plan
+    from hcs_bag.qos import RELIABILITY_BEST_EFFORT
+    from hcs_bag.topic_filter import TopicFilter
+    path = tmp_path / 'p.mcap'
+    clock = FakeClock()
+    w = BagWriter(str(path), clock=clock)
+    w.add_topic(TopicInfo.from_installed('/a', 'std_msgs/msg/String', qos_yaml([Qos()])))
+    w.add_topic(TopicInfo.from_installed('/b', 'std_msgs/msg/String',
+                                         qos_yaml([Qos(reliability=RELIABILITY_BEST_EFFORT)])))
+    t0 = 5 * 10**9
+    for k in range(100):   # 1 s, 10 ms apart, written out of order in pairs
+        w.write('/b' if k % 2 else '/a', b'\x00\x01\x00\x00' + bytes([k]), t0 + (k ^ 1) * 10**7)
+    w.close()
+    msgs, topics, first = load_plan(str(path), TopicFilter('.*', ''), start_offset_s=0.5)
+    assert first == t0 + 5 * 10**8 and len(msgs) == 50
+    assert [m.log_time_ns for m in msgs] == sorted(m.log_time_ns for m in msgs)
+    assert topics['/a'].reliable and not topics['/b'].reliable
+    msgs, topics, _ = load_plan(str(path), TopicFilter('.*', '/b'))
+    assert {m.topic for m in msgs} == {'/a'} and set(topics) == {'/a'}
+    assert due_wall_ns(t0 + 10**9, t0, 100, 2.0) == 100 + 5 * 10**8
+    with pytest.raises(ValueError, match='parameter include'):
+        TopicFilter('(', '')
