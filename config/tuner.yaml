@@ -57,6 +57,8 @@ tuner:
     retry_backoff_max_s: 30.0
     # --- reporting and CPU share
     report_idle_period_s: 1.0
-    generation_pause_s: 0.0
+    generation_pause_s: 0.0          # minimum sleep between generations
+    max_cpu_fraction: 0.5            # GA duty cycle: on a 2-core machine beside the real-time
+                                     # plant/controller, half a core; 1.0 on a dedicated core
     worker_nice: 10
     diagnostics_period_s: 1.0

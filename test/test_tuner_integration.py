@@ -24,10 +24,18 @@ pytestmark = pytest.mark.graph
 
 SCENARIO = 'paper_case1'
 POOR_GAINS = {'kp': 0.1, 'ki': 0.5, 'kd': 0.0}     # stable but sluggish on the plant model
+# Watchdogs and staleness limits relaxed (controller inputs 15 -> 100 ms, driver sample
+# staleness 50 -> 200 ms, servo command watchdog 50 -> 200 ms): on this shared 2-core
+# test machine frames are late by tens of ms now and then, which latches a FAULT; that
+# is not what this test is about (the watchdogs have their own tests).
+CONTROLLER = {**POOR_GAINS, 'mru_timeout_s': 0.1, 'sensor_timeout_s': 0.1}
+DRIVERS = {'mru_driver': {'stale_timeout_s': 0.2}, 'winch_sensor_driver': {'stale_timeout_s': 0.2},
+           'servo_driver': {'watchdog_timeout_s': 0.2}}
+PLANT = {'scenario': SCENARIO, 'servo_timeout_s': 0.3}
 BUDGET_S = 120.0
 FINAL_WINDOW_S = 20.0
-TUNER = {'scenario': SCENARIO, 'population_size': 16, 'generations_per_run': 8, 'horizon_s': 20.0,
-         'sea_min_window_s': 15.0, 'sea_window_s': 40.0, 'worker_nice': 10}
+TUNER = {'scenario': SCENARIO, 'population_size': 12, 'generations_per_run': 8, 'horizon_s': 20.0,
+         'sea_min_window_s': 15.0, 'sea_window_s': 40.0, 'worker_nice': 10, 'max_cpu_fraction': 0.5}
 
 
 class Probe:
@@ -87,11 +95,14 @@ def test_tuner_halves_the_tracking_error_within_120_s(tmp_path):
         probe = Probe(g.domain.domain_id)
         try:
             g.start_can()
-            g.start('hcs_plant_sim', 'plant_sim', 'plant_sim.yaml', {'scenario': SCENARIO}, can=True)
-            for exe in ('mru_driver', 'winch_sensor_driver', 'servo_driver'):
-                g.start('hcs_controller', exe, f'{exe}.yaml', can=True)
-            g.start('hcs_controller', 'controller', 'controller.yaml', dict(POOR_GAINS))
+            g.start('hcs_plant_sim', 'plant_sim', 'plant_sim.yaml', PLANT, can=True)
+            for exe, params in DRIVERS.items():
+                g.start('hcs_controller', exe, f'{exe}.yaml', params, can=True)
+            g.start('hcs_controller', 'controller', 'controller.yaml', dict(CONTROLLER))
             g.start('hcs_ga_tuner', 'tuner', 'tuner.yaml', TUNER)
+            # arm only once the controller's inputs flow (a cold start under load otherwise
+            # trips its input watchdogs before the first frames arrive)
+            wait_for(lambda: len(probe.truth) > 50 and len(probe.status) > 50, 60.0, what='graph running')
             g.start('hcs_controller', 'mode_client', 'mode_client.yaml', extra_args=['--scenario', SCENARIO])
 
             def compensating():
@@ -106,9 +117,11 @@ def test_tuner_halves_the_tracking_error_within_120_s(tmp_path):
             def applied():
                 with probe.lock:
                     return any(r.applied for _, r in probe.reports)
-            while time.monotonic() < deadline and not g.dead():
+            def dead():   # mode_client exits once it has followed the timeline
+                return [n for n in g.dead() if n != 'mode_client']
+            while time.monotonic() < deadline and not dead():
                 time.sleep(0.5)
-            assert not g.dead(), {n: g.procs[n].log_text()[-3000:] for n in g.dead()}
+            assert not dead(), {n: g.procs[n].log_text()[-3000:] for n in dead()}
             assert applied(), 'the tuner never pushed gains: ' + repr(
                 [r.reason for _, r in probe.reports[-5:]]) + g.procs['tuner'].log_text()[-3000:]
             with probe.lock:

@@ -88,7 +88,9 @@ SPECS = [
     ParamSpec('retry_backoff_initial_s', 'double', 'first retry delay after a failed push [s]', 0.01, 600.0),
     ParamSpec('retry_backoff_max_s', 'double', 'retry delay cap (doubling) [s]', 0.01, 3600.0),
     ParamSpec('report_idle_period_s', 'double', 'heartbeat report period while no GA runs [s]', 0.05, 60.0),
-    ParamSpec('generation_pause_s', 'double', 'sleep between generations (CPU share) [s]', 0.0, 60.0),
+    ParamSpec('generation_pause_s', 'double', 'minimum sleep between generations [s]', 0.0, 60.0),
+    ParamSpec('max_cpu_fraction', 'double', 'duty cycle of the GA worker: after a generation of w s it '
+              'sleeps w * (1/f - 1), leaving CPU to the real-time processes', 0.01, 1.0),
     ParamSpec('worker_nice', 'int', 'nice increment of the GA worker thread', 0, 19),
     ParamSpec('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0),
 ]
@@ -267,8 +269,10 @@ class TunerNode(Node):
             f'kp={rep.best_gains[0]:.3g} ki={rep.best_gains[1]:.3g} kd={rep.best_gains[2]:.3g}; '
             f'active J={rep.active_objective:.4g}; {rep.wall_s:.2f} s; '
             f"{'APPLIED ' if applied else ''}{reason}")
-        if self.p['generation_pause_s'] > 0:
-            self._stop.wait(self.p['generation_pause_s'])
+        f = self.p['max_cpu_fraction']
+        pause = max(self.p['generation_pause_s'], rep.wall_s * (1.0 / f - 1.0))
+        if pause > 0:
+            self._stop.wait(pause)
 
     def _maybe_push(self):
         with self._lock:
