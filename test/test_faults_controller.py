@@ -19,7 +19,7 @@ import pytest
 from hcs_common.can_codec import CanCodec
 from hcs_common.graph import CanServer, Graph
 from hcs_controller.drivers.device_sim import DeviceEmulator, FrameRecorder
-from hcs_controller.drivers.servo import MODE_ENUM, STATUS_WATCHDOG
+from hcs_controller.drivers.servo import MODE_ENUM
 
 pytestmark = pytest.mark.graph
 
@@ -342,12 +342,15 @@ def test_servo_driver_watchdog_when_the_controller_dies(rig):
     t0 = time.monotonic()
     ctrl.signal(signal.SIGKILL)
     ctrl.proc.wait(10)
-    hit = rig.recorder.wait_for(lambda d: d.status == STATUS_WATCHDOG, BOUND_S, since=t0)
+    # the controller was COMPENSATING; only the driver's watchdog sends HOLD frames now
+    hit = rig.recorder.wait_for(lambda d: d.signals['Servo_Mode'] == MODE_ENUM['HOLD'], BOUND_S,
+                                since=t0)
     assert hit is not None, 'servo driver sent no watchdog frame after the controller died'
     t, d = hit
     assert d.signals['Servo_SpoolCommand'] == 0.0 and d.signals['Servo_BrakeRelease'] == 0
-    last_cmd = max([tt for tt, dd in rig.recorder.since(t0 - 1.0) if dd.status != STATUS_WATCHDOG],
-                   default=t0)
+    assert d.status == 0
+    last_cmd = max([tt for tt, dd in rig.recorder.since(t0 - 1.0)
+                    if dd.signals['Servo_Mode'] == MODE_ENUM['COMPENSATING']], default=t0)
     print(f'[separate] controller killed: watchdog spool 0 {1000 * (t - last_cmd):.1f} ms after '
           f'its last command (timeout 50 ms)')
     for tt, dd in rig.recorder.since(t):

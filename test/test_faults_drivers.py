@@ -18,7 +18,7 @@ from hcs_common import paths
 from hcs_common.can_codec import CanCodec
 from hcs_common.graph import CanServer, Graph
 from hcs_controller.drivers.device_sim import DeviceEmulator, FrameRecorder
-from hcs_controller.drivers.servo import MODE_ENUM, STATUS_WATCHDOG
+from hcs_controller.drivers.servo import MODE_ENUM
 
 pytestmark = pytest.mark.graph
 
@@ -211,16 +211,18 @@ def test_servo_driver_watchdog_sends_spool_zero(rig):
                                  BOUND_S) is not None
     t_last = max(t for t, d in rig.recorder.since(0.0)
                  if abs(d.signals['Servo_SpoolCommand'] - 0.4) < 1e-3)
-    hit = rig.recorder.wait_for(lambda d: d.status == STATUS_WATCHDOG, BOUND_S, since=t_last)
+    # nothing but the driver's watchdog sends now: spool 0, HOLD, brake engaged, status OK
+    hit = rig.recorder.wait_for(lambda d: d.signals['Servo_Mode'] == MODE_ENUM['HOLD'], BOUND_S,
+                                since=t_last)
     assert hit is not None, 'no watchdog frame'
     t, d = hit
     assert d.signals['Servo_SpoolCommand'] == 0.0 and d.signals['Servo_BrakeRelease'] == 0
-    assert d.signals['Servo_Mode'] == MODE_ENUM['HOLD']
+    assert d.status == 0  # a valid command frame: the amplifier accepts it
     print(f'servo watchdog: spool 0 {1000 * (t - t_last):.1f} ms after the last command '
           '(timeout 50 ms)')
     # it keeps sending safe frames while tripped
     t2 = time.monotonic()
-    Probe.wait(lambda: len([1 for tt, dd in rig.recorder.since(t2) if dd.status == STATUS_WATCHDOG]) >= 5,
+    Probe.wait(lambda: len([1 for tt, dd in rig.recorder.since(t2) if dd.signals['Servo_Mode'] == MODE_ENUM['HOLD']]) >= 5,
                BOUND_S * 2, 'repeated watchdog frames')
     Probe.wait(lambda: rig.probe.diag('servo_driver: CAN').get('watchdog_tripped') == 'True', 10.0,
                'watchdog_tripped on /diagnostics')

@@ -53,7 +53,7 @@ import numpy as np
 from hcs_common.can_codec import CanCodec
 from hcs_common.graph import Graph, repo_root
 from hcs_controller.drivers.device_sim import DeviceEmulator, FrameRecorder
-from hcs_controller.drivers.servo import MODE_ENUM, STATUS_WATCHDOG
+from hcs_controller.drivers.servo import MODE_ENUM
 
 ROOT = repo_root()
 OUT = ROOT / 'runs' / 'bench' / 'loop.json'
@@ -219,8 +219,7 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
         # --- pair every trigger frame of the window with the first SERVO_CMD computed from it
         with lock:
             triggers = [(t, s) for t, s in sent if t0 <= t <= t1]
-        all_frames = [(t, d) for t, d in recorder.since(t0 - 0.1)
-                      if d.status != STATUS_WATCHDOG and t <= t1 + 0.5]
+        all_frames = [(t, d) for t, d in recorder.since(t0 - 0.1) if t <= t1 + 0.5]
         # only COMPENSATING frames carry -measurement (HOLD/IDLE/ARMED send 0)
         frames = [(t, d) for t, d in all_frames if d.signals['Servo_Mode'] == COMPENSATING]
         by_code: dict[int, list[float]] = {}

@@ -8,7 +8,7 @@ import pytest
 from hcs_common.can_codec import CanCodec
 from hcs_controller.drivers.mru import MruAssembler
 from hcs_controller.drivers.rx_core import FrameReceiver
-from hcs_controller.drivers.servo import (MODE_ENUM, STATUS_SANITISED, STATUS_WATCHDOG,
+from hcs_controller.drivers.servo import (MODE_ENUM, STATUS_OK,
                                           ServoCommandCore)
 from hcs_controller.drivers.winch import EStopSample, WinchAssembler, estop_fail_safe
 
@@ -22,7 +22,8 @@ def frame(name, values, counter=0, status=0):
 def test_mru_sample_maps_fields_and_goes_invalid_when_parts_stale_or_status_set():
     rx = FrameReceiver(CODEC, ('MRU_HEAVE', 'MRU_ATTITUDE', 'MRU_RATES'))
     asm = MruAssembler(stale_timeout_s=0.05)
-    assert asm.feed(rx.process(frame('MRU_HEAVE', {'MRU_Heave': 1.0})), 0.0).valid is False
+    assert asm.feed(rx.process(frame('MRU_HEAVE', {'MRU_Heave': 1.0})), 0.0) is None  # start-up
+    assert asm.incomplete_dropped == 1
     asm.feed(rx.process(frame('MRU_ATTITUDE', {'MRU_Roll': 0.02, 'MRU_Pitch': -0.01})), 0.01)
     asm.feed(rx.process(frame('MRU_RATES', {'MRU_RollRate': 0.1, 'MRU_PitchRate': -0.2})), 0.01)
     s = asm.feed(rx.process(frame('MRU_HEAVE', {'MRU_Heave': 1.25, 'MRU_HeaveRate': -0.5,
@@ -42,6 +43,7 @@ def test_mru_sample_maps_fields_and_goes_invalid_when_parts_stale_or_status_set(
 def test_winch_sample_and_estop():
     rx = FrameReceiver(CODEC, ('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE', 'ESTOP'))
     asm = WinchAssembler(stale_timeout_s=0.05)
+    assert asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=15)), 0.0) is None  # start-up
     asm.feed(rx.process(frame('WINCH_ENCODER', {'Enc_DrumSpeed': 1.5, 'Enc_RopeLength': 42.0,
                                                 'Enc_RopeSpeed': 0.75})), 0.0)
     asm.feed(rx.process(frame('WINCH_PRESSURE', {'Press_Load': 1.2e7, 'Press_Supply': 2.1e7})), 0.0)
@@ -83,15 +85,15 @@ def test_receiver_counts_every_reason_and_ignores_other_nodes_frames():
 
 
 @pytest.mark.parametrize('spool,mode,expect', [
-    (0.5, 'COMPENSATING', (0.5, 'COMPENSATING', 1, 0)),
-    (2.0, 'COMPENSATING', (1.0, 'COMPENSATING', 1, STATUS_SANITISED)),
-    (-7.0, 'COMPENSATING', (-1.0, 'COMPENSATING', 1, STATUS_SANITISED)),
-    (math.nan, 'COMPENSATING', (0.0, 'COMPENSATING', 1, STATUS_SANITISED)),
-    (math.inf, 'COMPENSATING', (0.0, 'COMPENSATING', 1, STATUS_SANITISED)),
+    (0.5, 'COMPENSATING', (0.5, 'COMPENSATING', 1, STATUS_OK)),
+    (2.0, 'COMPENSATING', (1.0, 'COMPENSATING', 1, STATUS_OK)),
+    (-7.0, 'COMPENSATING', (-1.0, 'COMPENSATING', 1, STATUS_OK)),
+    (math.nan, 'COMPENSATING', (0.0, 'COMPENSATING', 1, STATUS_OK)),
+    (math.inf, 'COMPENSATING', (0.0, 'COMPENSATING', 1, STATUS_OK)),
     (0.5, 'HOLD', (0.0, 'HOLD', 0, 0)),
     (0.5, 'ARMED', (0.0, 'ARMED', 0, 0)),
     (0.5, 'STOP', (0.0, 'STOP', 0, 0)),
-    (0.5, 'bogus', (0.0, 'FAULT', 0, STATUS_SANITISED)),
+    (0.5, 'bogus', (0.0, 'FAULT', 0, STATUS_OK)),
 ])
 def test_servo_command_sanitised(spool, mode, expect):
     core = ServoCommandCore(0.05, 0.01, 0.0)
@@ -109,7 +111,7 @@ def test_servo_watchdog_trips_resends_and_recovers():
     assert core.check(0.049) is None and not core.tripped
     assert core.next_deadline(0.03) == pytest.approx(0.02)
     sig, status = core.check(0.05)
-    assert core.tripped and status == STATUS_WATCHDOG
+    assert core.tripped and status == STATUS_OK
     assert sig == {'Servo_SpoolCommand': 0.0, 'Servo_Mode': MODE_ENUM['HOLD'], 'Servo_BrakeRelease': 0}
     assert core.check(0.055) is None            # resend period not over
     assert core.check(0.061) is not None

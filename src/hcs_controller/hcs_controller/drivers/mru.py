@@ -1,7 +1,8 @@
 """MRU frames -> one motion sample (ROS-free).
 
 MRU_HEAVE drives the output: every accepted heave frame yields a sample with the
-latest MRU_ATTITUDE and MRU_RATES. The sample is valid only when both of them are
+latest MRU_ATTITUDE and MRU_RATES (none until both have been received once: at
+start-up that is "no sample yet", which the controller's input timeout covers). The sample is valid only when both of them are
 fresh (received within `stale_timeout_s` of the heave frame) and every part reports
 status 0 (DBC: bit0 sensor fault, bit1 not aligned/settling, bit2 degraded).
 """
@@ -34,6 +35,7 @@ class MruAssembler:
         self._att: tuple[float, Decoded] | None = None
         self._rates: tuple[float, Decoded] | None = None
         self.samples = 0
+        self.incomplete_dropped = 0
         self.invalid_samples = 0
         self.stale_samples = 0
         self.status_samples = 0
@@ -50,6 +52,11 @@ class MruAssembler:
             self._rates = (t_s, dec)
             return None
         if dec.name != 'MRU_HEAVE':
+            return None
+        if self._att is None or self._rates is None:
+            # start-up: a part never received yet is "no sample" (the consumer's input
+            # timeout covers it), not an invalid one
+            self.incomplete_dropped += 1
             return None
         s = dec.signals
         stale = []
@@ -80,5 +87,6 @@ class MruAssembler:
                          roll, pitch, roll_rate, pitch_rate, valid, status & 0xFF, tuple(stale))
 
     def stats(self) -> dict:
-        return {'samples': self.samples, 'invalid_samples': self.invalid_samples,
+        return {'samples': self.samples, 'incomplete_dropped': self.incomplete_dropped,
+                'invalid_samples': self.invalid_samples,
                 'stale_samples': self.stale_samples, 'status_samples': self.status_samples}

@@ -13,8 +13,10 @@ becomes spool 0 / STOP / brake engaged (counted `estop_overrides`), whatever the
 controller sends: a second path to a safe output, independent of the controller.
 `check(t_s)` is the watchdog: when no command arrived for `timeout_s` (also from
 start-up), it trips and yields a spool-0/HOLD/brake-engaged frame every
-`resend_period_s` until a command arrives again. Servo_Cmd_Status carries
-STATUS_WATCHDOG while tripped and STATUS_SANITISED when the command was altered.
+`resend_period_s` until a command arrives again. Servo_Cmd_Status is always 0
+(OK): every frame this core yields is a valid, safe command, and an amplifier may
+(the simulated one does) reject command frames with a non-zero status. The trip
+and the alterations are reported on /diagnostics (stats()).
 """
 from __future__ import annotations
 
@@ -23,8 +25,7 @@ import math
 MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP')
 MODE_ENUM = {m: i for i, m in enumerate(MODES)}
 
-STATUS_WATCHDOG = 0x1   # driver watchdog tripped: no command for timeout_s
-STATUS_SANITISED = 0x2  # command replaced or clamped (NaN, range, unknown mode)
+STATUS_OK = 0  # Servo_Cmd_Status of every frame sent
 
 
 def cmd_signals(spool: float, mode: int, brake_release: bool) -> dict:
@@ -59,13 +60,12 @@ class ServoCommandCore:
         if self.estop_active and not was:
             self.last_spool = 0.0
             self.last_mode = 'STOP'
-            return cmd_signals(0.0, MODE_ENUM['STOP'], False), 0
+            return cmd_signals(0.0, MODE_ENUM['STOP'], False), STATUS_OK
         return None
 
     def command(self, spool, mode: str, t_s: float) -> tuple[dict, int]:
         """(SERVO_CMD signals, status nibble) for one controller command."""
         self.commands += 1
-        status = 0
         try:
             u = float(spool)
         except (TypeError, ValueError):
@@ -73,16 +73,13 @@ class ServoCommandCore:
         if not math.isfinite(u):
             self.non_finite += 1
             u = 0.0
-            status |= STATUS_SANITISED
         elif u > 1.0 or u < -1.0:
             self.clamped += 1
             u = 1.0 if u > 1.0 else -1.0
-            status |= STATUS_SANITISED
         m = MODE_ENUM.get(mode)
         if m is None:
             self.unknown_mode += 1
             m = MODE_ENUM['FAULT']
-            status |= STATUS_SANITISED
         if self.estop_active:
             if u != 0.0 or m != MODE_ENUM['STOP']:
                 self.estop_overrides += 1
@@ -95,7 +92,7 @@ class ServoCommandCore:
         self.tripped = False
         self.last_spool = u
         self.last_mode = MODES[m]
-        return cmd_signals(u, m, release), status
+        return cmd_signals(u, m, release), STATUS_OK
 
     def check(self, t_s: float) -> tuple[dict, int] | None:
         """Watchdog tick: a safe frame to send now, or None."""
@@ -111,7 +108,7 @@ class ServoCommandCore:
         self.watchdog_frames += 1
         self.last_spool = 0.0
         self.last_mode = 'HOLD'
-        return cmd_signals(0.0, MODE_ENUM['HOLD'], False), STATUS_WATCHDOG
+        return cmd_signals(0.0, MODE_ENUM['HOLD'], False), STATUS_OK
 
     def next_deadline(self, t_s: float) -> float:
         """Seconds until check() may have something to do."""

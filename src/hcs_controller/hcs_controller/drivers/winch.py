@@ -1,7 +1,8 @@
 """Winch sensor and E-stop frames -> samples (ROS-free).
 
 WINCH_RELVEL (the measurement the control loop runs on) drives the output: every
-accepted frame yields a sample with the latest WINCH_ENCODER and WINCH_PRESSURE.
+accepted frame yields a sample with the latest WINCH_ENCODER and WINCH_PRESSURE
+(none until both have been received once: "no sample yet" at start-up).
 valid only when both are fresh (within `stale_timeout_s`) and all status nibbles
 are 0. `status` is the OR of the three status nibbles (0 = OK), as for the MRU.
 ESTOP frames -> (active, source).
@@ -47,6 +48,7 @@ class WinchAssembler:
         self._enc: tuple[float, Decoded] | None = None
         self._press: tuple[float, Decoded] | None = None
         self.samples = 0
+        self.incomplete_dropped = 0
         self.invalid_samples = 0
         self.stale_samples = 0
         self.status_samples = 0
@@ -71,6 +73,11 @@ class WinchAssembler:
             active = bool(round(s['EStop_Active'])) or dec.status != 0
             return EStopSample(active, f"source_{int(round(s['EStop_Source']))}", dec.status)
         if name != 'WINCH_RELVEL':
+            return None
+        if self._enc is None or self._press is None:
+            # start-up: a part never received yet is "no sample" (the consumer's input
+            # timeout covers it), not an invalid one
+            self.incomplete_dropped += 1
             return None
         stale = []
         status = dec.status
@@ -97,6 +104,7 @@ class WinchAssembler:
                            valid, status & 0xFF, tuple(stale))
 
     def stats(self) -> dict:
-        return {'samples': self.samples, 'invalid_samples': self.invalid_samples,
+        return {'samples': self.samples, 'incomplete_dropped': self.incomplete_dropped,
+                'invalid_samples': self.invalid_samples,
                 'stale_samples': self.stale_samples, 'status_samples': self.status_samples,
                 'estop_frames': self.estops}

@@ -5,7 +5,7 @@ Each command is sanitised (drivers.servo.ServoCommandCore: NaN -> 0 counted,
 clamp to [-1, 1], mode enum, brake released only in COMPENSATING; spool 0 / STOP
 while an ESTOP frame on the bus says active, whatever the controller sends) and
 sent at once from the subscription callback. A watchdog thread sends spool 0 / HOLD /
-brake engaged frames (Servo_Cmd_Status bit0) every `watchdog_resend_period_s` once
+brake engaged frames every `watchdog_resend_period_s` once
 no command arrived for `watchdog_timeout_s`, and reports the trip on /diagnostics."""
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from hcs_common.can_codec import AliveCounter, FrameError
 from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
 
-from ..drivers.servo import MODE_ENUM, STATUS_WATCHDOG, ServoCommandCore
+from ..drivers.servo import MODE_ENUM, STATUS_OK, ServoCommandCore
 from ..drivers.winch import estop_fail_safe
 from .driver_base import CanDriverNode, tune_process_for_latency
 
@@ -151,7 +151,7 @@ class ServoDriver(CanDriverNode):
         with self._lock:
             self._send({'Servo_SpoolCommand': 0.0, 'Servo_Mode': MODE_ENUM['HOLD'],
                         'Servo_BrakeRelease': 0},
-                       STATUS_WATCHDOG)
+                       STATUS_OK)
         super().close()
 
 
