@@ -78,8 +78,20 @@ def rtf_single(sc, dur, h):
     return dur / (time.perf_counter() - t0)
 
 
-def closed_loop_wall(sc, n, dur):
-    law = PiLaw(0.3, 0.3, n, sc.setpoint_mps, sc.setpoint_ramp_mps2)
+def controller_law(sc, n):
+    """hcs_controller's HeaveControlLaw (config/controller.yaml) when importable."""
+    try:
+        from hcs_controller.law import HeaveControlLaw
+        from hcs_controller.settings import settings_from_yaml
+    except Exception:  # noqa: BLE001 - optional
+        return None
+    st = dict(settings_from_yaml(ROOT / 'config' / 'controller.yaml'))
+    st['setpoint_mps'] = sc.setpoint_mps
+    return HeaveControlLaw(st, n=n)
+
+
+def closed_loop_wall(sc, n, dur, law=None):
+    law = law or PiLaw(0.3, 0.3, n, sc.setpoint_mps, sc.setpoint_ramp_mps2)
     t0 = time.perf_counter()
     r = run_closed_loop(sc, law, n, duration_s=dur)
     wall = time.perf_counter() - t0
@@ -184,6 +196,9 @@ def main(argv=None):
         'ga_pop50_30s_wall_s': closed_loop_wall(sc, 50, 30.0),
         'batch64_60s_wall_s': closed_loop_wall(sc, 64, 60.0),
     }
+    claw = controller_law(sc, 50)
+    if claw is not None:
+        res['ga_pop50_30s_wall_s_controller_law'] = closed_loop_wall(sc, 50, 30.0, claw)
     ratio, w_ours, w_ref, dev, rng = ivp_compare(sc, 10.0 if args.quick else 60.0)
     conv = convergence(('paper_case1', 'paper_case2'), 30.0 if args.quick else 60.0)
     base1 = baseline_op_ns()
@@ -209,6 +224,8 @@ def main(argv=None):
         ('rtf_single_1khz (node sub-steps)', f"{res['rtf_single_1khz']:.1f} x real time", '>= 1'),
         ('ga_pop50_30s_wall_s', f"{res['ga_pop50_30s_wall_s']:.2f} s", '<= 1.0'),
         ('batch64_60s_wall_s', f"{res['batch64_60s_wall_s']:.2f} s", '<= 3.0'),
+        ('ga_pop50_30s with HeaveControlLaw', f"{res.get('ga_pop50_30s_wall_s_controller_law', float('nan')):.2f} s",
+         '<= 1.0'),
         ('solve_ivp_ratio (Radau / ours)', f"{ratio:.1f} x  ({w_ref:.2f} s / {w_ours:.3f} s)", ''),
     ]
     rows += [(f'  max deviation {k}', f'{v:.3g}', f'range {rng[k]:.3g}') for k, v in dev.items()]

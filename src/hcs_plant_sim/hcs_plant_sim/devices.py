@@ -14,8 +14,10 @@ and the simulation time; each sends its frames at its own rate:
   paper's experiment), WINCH_ENCODER (drum speed, rope length, rope speed),
   WINCH_PRESSURE (load, supply, accumulator pressure) at `rate_hz`, optional noise.
 - `ServoAmplifier`: receives SERVO_CMD; a rejected frame (codec FrameError, wrong
-  frame, repeated alive counter) is counted by reason and ignored; a spool command
-  beyond [-1, 1] is clamped and counted; HOLD / FAULT / STOP => spool 0 and brake
+  frame, repeated alive counter) is counted by reason and ignored (a spool value beyond
+  the DBC range [-1, 1] is refused by the codec: counted as `rejected_range`, the last
+  valid command stays); a decoded value beyond +/-1 within the codec's half-LSB
+  tolerance is clamped and counted (`clamped`); HOLD / FAULT / STOP => spool 0 and brake
   engaged; without a valid command for `timeout_s` the spool goes to 0 and the brake
   engages (watchdog). Sends SERVO_STATUS at `status_rate_hz`.
 """

@@ -1,0 +1,104 @@
+"""Emulated CAN devices (no ROS): frames through CanCodec, MRU errors, servo amplifier."""
+import can
+import numpy as np
+import pytest
+
+from hcs_common.can_codec import AliveCounter, CanCodec, frame_crc
+from hcs_plant_sim.devices import Mru, ServoAmplifier, WinchSensors
+
+CODEC = CanCodec()
+SENS = {'heave_m': 0.5, 'heave_rate_mps': 0.2, 'heave_accel_mps2': -0.1, 'roll_rad': 0.01,
+        'pitch_rad': -0.02, 'yaw_rad': 0.0, 'roll_rate_radps': 0.001, 'pitch_rate_radps': 0.002,
+        'yaw_rate_radps': 0.0, 'relative_velocity_mps': -0.3, 'relative_distance_m': 12.0,
+        'rope_length_m': 20.0, 'rope_speed_mps': 0.4, 'drum_speed_radps': 0.667,
+        'load_pressure_pa': 1.2e7, 'supply_pressure_pa': 3.0e7, 'accumulator_pressure_pa': 3.0e7,
+        'spool_position': 0.1, 'brake_engaged': False}
+
+
+def test_mru_rate_values_counter_and_status():
+    mru = Mru(CODEC, rate_hz=100.0, settling_s=0.5)
+    frames = []
+    for i in range(1000):                       # 1 s at 1 kHz
+        frames += mru.frames(i * 0.001, SENS)
+    dec = [CODEC.decode_message(f) for f in frames]
+    heave = [d for d in dec if d.name == 'MRU_HEAVE']
+    assert len(heave) == 100
+    assert {d.name for d in dec} == {'MRU_HEAVE', 'MRU_ATTITUDE', 'MRU_RATES'}
+    assert abs(heave[-1].signals['MRU_Heave'] - 0.5) < 1e-3
+    assert [d.counter for d in heave[:17]] == [i % 16 for i in range(17)]
+    assert heave[0].status & 0x2 and heave[-1].status == 0      # settling bit, then OK
+    with pytest.raises(ValueError):
+        Mru(CODEC, rate_hz=50.0)
+
+
+def test_mru_noise_bias_latency():
+    mru = Mru(CODEC, rate_hz=200.0, noise_m=0.05, noise_fraction=0.05, heave_bias_m=0.1, seed=3)
+    vals = []
+    for i in range(20000):
+        for f in mru.frames(i * 0.001, SENS):
+            d = CODEC.decode_message(f)
+            if d.name == 'MRU_HEAVE':
+                vals.append(d.signals['MRU_Heave'])
+    vals = np.array(vals)
+    assert abs(np.mean(vals) - 0.6) < 0.01
+    assert abs(np.std(vals) - 0.05) < 0.005     # max(5 cm, 5 % of 0.5 m)
+    lag = Mru(CODEC, rate_hz=100.0, latency_s=0.05)
+    out = []
+    for i in range(200):
+        s = dict(SENS, heave_m=0.001 * i)        # heave ramps 1 mm per ms
+        for f in lag.frames(i * 0.001, s):
+            d = CODEC.decode_message(f)
+            if d.name == 'MRU_HEAVE':
+                out.append((i * 0.001, d.signals['MRU_Heave']))
+    t, h = out[-1]
+    assert abs((t - h) - 0.05) < 0.002          # the sample is 50 ms old
+
+
+def test_winch_sensor_frames():
+    ws = WinchSensors(CODEC, rate_hz=100.0)
+    dec = {CODEC.decode_message(f).name: CODEC.decode_message(f) for f in ws.frames(0.0, SENS)}
+    assert abs(dec['WINCH_RELVEL'].signals['RelVel_Velocity'] + 0.3) < 1e-4
+    assert abs(dec['WINCH_ENCODER'].signals['Enc_RopeLength'] - 20.0) < 0.01
+    assert abs(dec['WINCH_PRESSURE'].signals['Press_Load'] - 1.2e7) <= 2e4
+
+
+def _cmd(spool, mode=2, release=1, counter=0):
+    return CODEC.make_message('SERVO_CMD', {'Servo_SpoolCommand': spool, 'Servo_Mode': mode,
+                                            'Servo_BrakeRelease': release}, counter=counter)
+
+
+def test_servo_amplifier_accepts_rejects_clamps_and_times_out():
+    amp = ServoAmplifier(CODEC, timeout_s=0.1)
+    assert amp.outputs(0.0) == (0.0, True)             # nothing received yet: safe
+    c = AliveCounter()
+    assert amp.receive(_cmd(0.4, counter=c.next()), 0.0)
+    assert amp.outputs(0.05) == (pytest.approx(0.4, abs=1e-4), False)
+    # corrupt CRC, wrong DLC, repeated counter: rejected and counted, command kept
+    bad = bytearray(_cmd(0.9, counter=c.next()).data)
+    bad[7] ^= 0x55
+    amp.receive(can.Message(arbitration_id=CODEC.frame_id('SERVO_CMD'), is_extended_id=False, data=bad), 0.06)
+    amp.receive(can.Message(arbitration_id=CODEC.frame_id('SERVO_CMD'), is_extended_id=False, data=b'\x00' * 4), 0.06)
+    amp.receive(_cmd(0.9, counter=5), 0.06)
+    amp.receive(_cmd(0.9, counter=5), 0.07)            # repeat of 5
+    cnt = amp.counters()
+    assert cnt['rejected_checksum'] == 1 and cnt['rejected_dlc'] == 1 and cnt['rejected_counter'] == 1
+    # other devices' frames on the shared bus are not command rejections
+    amp.receive(CODEC.make_message('MRU_HEAVE', {'MRU_Heave': 0.0}), 0.07)
+    assert amp.counters()['rejected'] == 3
+    # an out-of-range spool value (raw int16 -32768 = -1.00003) is refused and counted
+    raw = bytearray(_cmd(-1.0, counter=6).data)
+    raw[0:2] = b'\x00\x80'
+    raw[7] = frame_crc(CODEC.frame_id('SERVO_CMD'), raw[:7])
+    assert not amp.receive(can.Message(arbitration_id=CODEC.frame_id('SERVO_CMD'), is_extended_id=False,
+                                       data=bytes(raw)), 0.08)
+    assert amp.counters()['rejected_range'] == 1
+    assert amp.outputs(0.08)[0] == pytest.approx(0.4, abs=1e-4)     # last valid command kept
+    # HOLD => spool 0, brake on
+    amp.receive(_cmd(0.5, mode=3, counter=7), 0.09)
+    assert amp.outputs(0.09) == (0.0, True)
+    # silence beyond the timeout => watchdog: spool 0, brake on
+    amp.receive(_cmd(0.5, mode=2, counter=8), 0.10)
+    assert amp.outputs(0.15)[0] == pytest.approx(0.5, abs=1e-4)
+    assert amp.outputs(0.25) == (0.0, True) and amp.watchdog_tripped
+    st = CODEC.decode_message(amp.status_frames(0.25, 0.0, True)[0])
+    assert st.signals['ServoSt_WatchdogTripped'] == 1 and st.signals['ServoSt_RejectedFrames'] == 4
