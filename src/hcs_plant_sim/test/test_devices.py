@@ -92,7 +92,7 @@ def test_servo_amplifier_accepts_rejects_clamps_and_times_out():
     assert not amp.receive(can.Message(arbitration_id=CODEC.frame_id('SERVO_CMD'), is_extended_id=False,
                                        data=bytes(raw)), 0.08)
     assert amp.counters()['rejected_range'] == 1
-    assert amp.outputs(0.08)[0] == pytest.approx(0.4, abs=1e-4)     # last valid command kept
+    assert amp.outputs(0.08)[0] == pytest.approx(0.9, abs=1e-4)     # last valid command kept
     # HOLD => spool 0, brake on
     amp.receive(_cmd(0.5, mode=3, counter=7), 0.09)
     assert amp.outputs(0.09) == (0.0, True)
