@@ -1,6 +1,5 @@
 """Bad plant / scenario YAML: ConfigError naming file and key, before anything starts."""
 import re
-from pathlib import Path
 
 import pytest
 import yaml
