@@ -97,9 +97,11 @@ def bench_camel(seeds):
 # ------------------------------------------------------------------ PID tuning
 def pid_problem(scenario, horizon_s, control_dt_s):
     from hcs_ga_tuner.objective import PopulationEvaluator
+    from hcs_ga_tuner.sea_model import with_controller_fault_limits
     from hcs_plant_sim.scenario import load_scenario
     sc = load_scenario(scenario)
-    return PopulationEvaluator(sc, None, duration_s=min(horizon_s, sc.duration_s), control_dt_s=control_dt_s)
+    return PopulationEvaluator(sc, None, limits=with_controller_fault_limits(None),
+                               duration_s=min(horizon_s, sc.duration_s), control_dt_s=control_dt_s)
 
 
 def tuner_params() -> dict:

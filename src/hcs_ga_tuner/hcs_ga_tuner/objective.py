@@ -28,7 +28,8 @@ Acceptance is what the tuner checks before it pushes gains: stable on the model
 (finite, and the RMS error of the last quarter of the window is no more than
 ``growth_limit`` times that of the second quarter), output within limits (|output|
 in [-1, 1], saturated |u| >= 0.999 for at most ``max_saturation_fraction`` of the
-window), and overshoot <= ``max_overshoot`` (paper: < 2 %), where overshoot is
+window, and the model's load pressure and rope speed below ``limit_margin`` x the
+controller's FAULT limits), and overshoot <= ``max_overshoot`` (paper: < 2 %), where overshoot is
 ``hcs_common.metrics.overshoot_fraction`` of the true relative velocity against the
 setpoint step. With ``overshoot_test='calm_step'`` (default) the overshoot is that of
 the step response on the same model with the sea switched off (``confirm()``): with
@@ -48,7 +49,7 @@ from hcs_common.config import ConfigError
 from .ga_base import check_float
 
 SOURCE = 'hcs_ga_tuner.objective'
-RECORD = ('relative_velocity_mps',)   # the only truth field the objective reads
+RECORD = ('relative_velocity_mps', 'load_pressure_pa', 'rope_speed_mps')   # truth fields read here
 
 
 @dataclass(frozen=True)
@@ -76,14 +77,26 @@ class ObjectiveWeights:
 
 @dataclass(frozen=True)
 class AcceptanceLimits:
+    """``max_load_pressure_pa`` / ``max_rope_speed_mps``: the controller's FAULT limits
+    (config/controller.yaml); a candidate whose model run exceeds ``limit_margin`` times
+    them would trip the real loop and is not accepted (inf = not checked)."""
+
     max_overshoot: float = 0.02
     max_saturation_fraction: float = 0.05
     growth_limit: float = 1.5
+    max_load_pressure_pa: float = float('inf')
+    max_rope_speed_mps: float = float('inf')
+    limit_margin: float = 0.9
 
     def __post_init__(self):
         check_float(self.max_overshoot, 'acceptance.max_overshoot', SOURCE, 0.0)
         check_float(self.max_saturation_fraction, 'acceptance.max_saturation_fraction', SOURCE, 0.0, 1.0)
         check_float(self.growth_limit, 'acceptance.growth_limit', SOURCE, 1.0)
+        check_float(self.limit_margin, 'acceptance.limit_margin', SOURCE, 0.0, 1.0, lo_exclusive=True)
+        for k in ('max_load_pressure_pa', 'max_rope_speed_mps'):
+            v = getattr(self, k)
+            if not (isinstance(v, (int, float)) and v > 0):   # inf allowed
+                raise ConfigError(SOURCE, f'acceptance.{k}', f'must be > 0, got {v!r}')
 
 
 @dataclass
@@ -106,7 +119,8 @@ class Scores:
 
 def score_arrays(t_s, setpoint, response, compensating, output, weights: ObjectiveWeights,
                  limits: AcceptanceLimits | None = None, step_initial: float = 0.0,
-                 step_final: float | None = None, check_overshoot: bool = True) -> Scores:
+                 step_final: float | None = None, check_overshoot: bool = True,
+                 load_pressure_pa=None, rope_speed_mps=None) -> Scores:
     """Score a batch of closed-loop runs given as arrays (N, T) (t_s: (T,)).
 
     ``step_final`` defaults to the setpoint at the end of the window; the step's
@@ -162,8 +176,16 @@ def score_arrays(t_s, setpoint, response, compensating, output, weights: Objecti
     settle = metrics.settling_time_s(tw, yw, np.full(n, final), t_step_s=tw[0]) if step != 0 \
         else np.zeros(n)
     within = finite & (np.abs(uw) <= 1.0 + 1e-9).all(axis=1) & (sat <= limits.max_saturation_fraction)
+    p_peak = np.zeros(n)
+    v_peak = np.zeros(n)
+    if load_pressure_pa is not None:
+        p_peak = np.abs(np.atleast_2d(np.asarray(load_pressure_pa, float))[:, win]).max(axis=1)
+    if rope_speed_mps is not None:
+        v_peak = np.abs(np.atleast_2d(np.asarray(rope_speed_mps, float))[:, win]).max(axis=1)
+    p_ok = ~(p_peak > limits.limit_margin * limits.max_load_pressure_pa)
+    v_ok = ~(v_peak > limits.limit_margin * limits.max_rope_speed_mps)
     os_ok = (os_frac <= limits.max_overshoot) if check_overshoot else np.ones(n, bool)
-    accepted = stable & os_ok & within
+    accepted = stable & os_ok & within & p_ok & v_ok
     reasons = []
     for k in range(n):
         r = []
@@ -173,6 +195,12 @@ def score_arrays(t_s, setpoint, response, compensating, output, weights: Objecti
             r.append(f'overshoot {100 * os_frac[k]:.1f} % > {100 * limits.max_overshoot:.1f} %')
         if not within[k]:
             r.append(f'output saturated {100 * sat[k]:.0f} % of the window')
+        if not p_ok[k]:
+            r.append(f'load pressure {p_peak[k] / 1e6:.1f} MPa > {100 * limits.limit_margin:.0f} % of the '
+                     f'{limits.max_load_pressure_pa / 1e6:.1f} MPa fault limit')
+        if not v_ok[k]:
+            r.append(f'rope speed {v_peak[k]:.2f} m/s > {100 * limits.limit_margin:.0f} % of the '
+                     f'{limits.max_rope_speed_mps:.2f} m/s fault limit')
         reasons.append('; '.join(r))
     return Scores(j, mae, mder, iae, os_iae, os_frac, rms_e, sat, stable, np.asarray(settle, float),
                   accepted, reasons)
@@ -242,7 +270,8 @@ class PopulationEvaluator:
         response = res.relative_velocity_mps if self.signal == 'truth' else res.measurement_mps
         return score_arrays(res.t_s, res.setpoint_mps, response, res.compensating, res.output,
                             self.weights, self.limits, step_initial=0.0, step_final=None,
-                            check_overshoot=check_overshoot)
+                            check_overshoot=check_overshoot, load_pressure_pa=res.load_pressure_pa,
+                            rope_speed_mps=res.rope_speed_mps)
 
     def score(self, gains: np.ndarray) -> Scores:
         """The objective of each row on the scenario (sea-state run)."""

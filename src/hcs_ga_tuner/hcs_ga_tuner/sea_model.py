@@ -46,6 +46,18 @@ def mru_heave_rao(omega_radps: float, plant: dict, scenario) -> complex:
     return complex(h('heave') - x * h('pitch') + y * h('roll'))
 
 
+def with_controller_fault_limits(limits: AcceptanceLimits | None, controller_params_file=None):
+    """Acceptance limits carrying the real loop's FAULT limits (load pressure, rope
+    speed) from the controller params file, unless they are set already."""
+    from hcs_controller.settings import load_parameters
+    limits = limits or AcceptanceLimits()
+    if limits.max_load_pressure_pa == float('inf') and limits.max_rope_speed_mps == float('inf'):
+        node = load_parameters(controller_params_file)
+        limits = dataclasses.replace(limits, max_load_pressure_pa=node['load_pressure_max_pa'],
+                                     max_rope_speed_mps=node['rope_speed_max_mps'])
+    return limits
+
+
 class ModelBuilder:
     def __init__(self, scenario, controller_params_file=None, weights: ObjectiveWeights | None = None,
                  limits: AcceptanceLimits | None = None, horizon_s: float = 30.0,
@@ -57,7 +69,7 @@ class ModelBuilder:
         self.law_settings = settings_from_yaml(controller_params_file)
         self.plant = merge_overrides(load_plant_params(), self.base.plant_overrides, self.base.source)
         self.weights = weights or ObjectiveWeights()
-        self.limits = limits or AcceptanceLimits()
+        self.limits = with_controller_fault_limits(limits, controller_params_file)
         self.horizon_s = check_float(horizon_s, 'horizon_s', SOURCE, 0.0, lo_exclusive=True)
         self.compensate_at_s = check_float(compensate_at_s, 'compensate_at_s', SOURCE, 0.0)
         if self.compensate_at_s >= self.horizon_s:

@@ -93,3 +93,15 @@ def test_bad_limits_and_unknown_weight():
     with pytest.raises(ConfigError) as err:
         ObjectiveWeights.from_mapping({'iea': 1.0})
     assert err.value.key == 'weights.iea'
+
+
+def test_fault_limits_of_the_controller_reject_candidates():
+    sp, y, comp, u = arrays(zetas=(0.9, 0.9, 0.9))
+    p = np.full(y.shape, 1.0e7)
+    v = np.full(y.shape, 0.5)
+    p[1, comp] = 3.4e7                 # above 90 % of a 35 MPa limit
+    v[2, -10] = 2.9                    # above 90 % of 3 m/s
+    lim = AcceptanceLimits(max_load_pressure_pa=3.5e7, max_rope_speed_mps=3.0)
+    s = score_arrays(T, sp, y, comp, u, ObjectiveWeights(), lim, load_pressure_pa=p, rope_speed_mps=v)
+    assert s.accepted.tolist() == [True, False, False]
+    assert 'load pressure' in s.reasons[1] and 'rope speed' in s.reasons[2]
