@@ -9,6 +9,6 @@ mru_driver:
     recv_timeout_s: 0.1       # receive thread wake-up on a silent bus (shutdown checks only)
     reconnect_backoff_s: 0.2  # first retry delay after a bus error, doubling to 5 s
     diagnostics_period_s: 1.0
-    # MRU frames come at 100-200 Hz: attitude/rates older than 5 periods at 100 Hz
-    # make the motion sample invalid
-    stale_timeout_s: 0.05
+    # attitude/rates missing for more than 10 heave frames (50 ms at 200 Hz) make the
+    # motion sample invalid (counted in frames: a stall of the whole bus is a timeout)
+    stale_after_frames: 10

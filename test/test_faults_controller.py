@@ -35,10 +35,7 @@ DRIVERS = ('mru_driver', 'winch_sensor_driver', 'servo_driver')
 # so a scheduling hiccup of this loaded machine does not HOLD the loop before the fault
 # is injected. The 3-period default is what the loop benchmark runs.
 CONTROLLER_PARAMS = {'mru_timeout_s': 0.1, 'sensor_timeout_s': 0.1}
-# and the drivers' staleness of the assembled parts (encoder/pressure, attitude/rates)
-# above that, so a stall shows up as the controller's timeout (HOLD), not as an invalid
-# sample (FAULT)
-DRIVER_PARAMS = {'stale_timeout_s': 0.2}
+DRIVER_PARAMS = {}
 RATES = {'MRU_HEAVE': 200, 'MRU_ATTITUDE': 200, 'MRU_RATES': 200, 'WINCH_RELVEL': 200,
          'WINCH_ENCODER': 200, 'WINCH_PRESSURE': 200, 'ESTOP': 20}
 

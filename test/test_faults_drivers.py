@@ -296,7 +296,7 @@ def test_bus_error_reconnect(rig):
     ('mru_driver', 'can_interface:=carrier_pigeon', "unknown CAN interface 'carrier_pigeon'"),
     ('servo_driver', 'dbc_file:=CORRUPT', 'cannot be parsed'),
     ('servo_driver', 'watchdog_timeout_s:=-1.0', 'watchdog_timeout_s'),
-    ('mru_driver', 'stale_timeout_s:=.nan', 'stale_timeout_s'),
+    ('mru_driver', 'stale_after_frames:=0', 'stale_after_frames'),
     ('winch_sensor_driver', "can_channel:=''", 'can_channel'),
 ])
 def test_bad_config_is_one_clear_line_and_exit_2(tmp_path, exe, override, needle):

@@ -50,7 +50,7 @@ def _random_frame(rng: random.Random, codec: CanCodec, ids: list[int], alive: di
 def test_random_frames_all_counted(driver):
     codec = CanCodec()
     frames = {'mru': mru.FRAMES, 'winch': winch.FRAMES, 'servo': ('SERVO_STATUS', 'ESTOP')}[driver]
-    assembler = {'mru': mru.MruAssembler(0.05), 'winch': winch.WinchAssembler(0.05),
+    assembler = {'mru': mru.MruAssembler(10), 'winch': winch.WinchAssembler(10),
                  'servo': None}[driver]
     receiver = FrameReceiver(codec, frames)
     channel = f'fuzz-{uuid.uuid4().hex}'

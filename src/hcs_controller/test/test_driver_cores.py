@@ -21,7 +21,7 @@ def frame(name, values, counter=0, status=0):
 
 def test_mru_sample_maps_fields_and_goes_invalid_when_parts_stale_or_status_set():
     rx = FrameReceiver(CODEC, ('MRU_HEAVE', 'MRU_ATTITUDE', 'MRU_RATES'))
-    asm = MruAssembler(stale_timeout_s=0.05)
+    asm = MruAssembler(stale_after=3)
     assert asm.feed(rx.process(frame('MRU_HEAVE', {'MRU_Heave': 1.0})), 0.0) is None  # start-up
     assert asm.incomplete_dropped == 1
     asm.feed(rx.process(frame('MRU_ATTITUDE', {'MRU_Roll': 0.02, 'MRU_Pitch': -0.01})), 0.01)
@@ -32,17 +32,22 @@ def test_mru_sample_maps_fields_and_goes_invalid_when_parts_stale_or_status_set(
     assert (s.heave_m, s.heave_rate_mps, s.heave_accel_mps2) == pytest.approx((1.25, -0.5, 0.3), abs=1e-3)
     assert (s.roll_rad, s.pitch_rad) == pytest.approx((0.02, -0.01), abs=1e-4)
     assert (s.roll_rate_radps, s.pitch_rate_radps) == pytest.approx((0.1, -0.2), abs=1e-4)
-    s = asm.feed(rx.process(frame('MRU_HEAVE', {}, counter=2)), 0.2)
+    # a long gap of the whole device is not staleness (the consumer's timeout judges it)
+    s = asm.feed(rx.process(frame('MRU_HEAVE', {}, counter=2)), 5.0)
+    assert s.valid
+    # parts missing for more than 3 heave frames are (3rd heave since the parts: ok, 4th: stale)
+    assert asm.feed(rx.process(frame('MRU_HEAVE', {}, counter=3)), 5.0).valid
+    s = asm.feed(rx.process(frame('MRU_HEAVE', {}, counter=4)), 5.0)
     assert not s.valid and set(s.stale) == {'MRU_ATTITUDE', 'MRU_RATES'}
     asm.feed(rx.process(frame('MRU_ATTITUDE', {}, counter=1, status=2)), 0.21)
     asm.feed(rx.process(frame('MRU_RATES', {}, counter=1)), 0.21)
-    s = asm.feed(rx.process(frame('MRU_HEAVE', {}, counter=3)), 0.22)
+    s = asm.feed(rx.process(frame('MRU_HEAVE', {}, counter=5)), 0.22)
     assert not s.valid and s.status == 2 and s.stale == ()
 
 
 def test_winch_sample_and_estop():
     rx = FrameReceiver(CODEC, ('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE', 'ESTOP'))
-    asm = WinchAssembler(stale_timeout_s=0.05)
+    asm = WinchAssembler(stale_after=3)
     assert asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=15)), 0.0) is None  # start-up
     asm.feed(rx.process(frame('WINCH_ENCODER', {'Enc_DrumSpeed': 1.5, 'Enc_RopeLength': 42.0,
                                                 'Enc_RopeSpeed': 0.75})), 0.0)

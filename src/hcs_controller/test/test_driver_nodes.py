@@ -82,7 +82,7 @@ def test_winch_driver_publishes_and_counts(ros):
     ctx, add, start = ros
     ch = f'nodes-{uuid.uuid4().hex}'
     drv = add(WinchSensorDriver(context=ctx,
-                                parameter_overrides=bus_params(ch, stale_timeout_s=0.5)))
+                                parameter_overrides=bus_params(ch, stale_after_frames=10)))
     probe = add(rclpy.create_node('probe', context=ctx))
     got, diags = [], []
     probe.create_subscription(WinchState, '/hcs/winch/state', got.append, 10)

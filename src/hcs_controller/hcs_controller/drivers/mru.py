@@ -2,9 +2,13 @@
 
 MRU_HEAVE drives the output: every accepted heave frame yields a sample with the
 latest MRU_ATTITUDE and MRU_RATES (none until both have been received once: at
-start-up that is "no sample yet", which the controller's input timeout covers). The sample is valid only when both of them are
-fresh (received within `stale_timeout_s` of the heave frame) and every part reports
-status 0 (DBC: bit0 sensor fault, bit1 not aligned/settling, bit2 degraded).
+start-up that is "no sample yet", which the controller's input timeout covers).
+The sample is valid only when neither part is stale and every part reports status
+0 (DBC: bit0 sensor fault, bit1 not aligned/settling, bit2 degraded). Stale is
+counted in heave frames, not seconds: a part missing for more than `stale_after`
+heave frames is stale. (A time limit would flag a stall of the whole device or of
+this process, when the heave frame of a burst arrives before its parts, as an
+invalid sample; a stall is an input timeout, which the controller's watchdog judges.)
 """
 from __future__ import annotations
 
@@ -30,10 +34,13 @@ class MruSample:
 
 
 class MruAssembler:
-    def __init__(self, stale_timeout_s: float):
-        self.stale_timeout_s = float(stale_timeout_s)
-        self._att: tuple[float, Decoded] | None = None
-        self._rates: tuple[float, Decoded] | None = None
+    def __init__(self, stale_after: int):
+        if int(stale_after) < 1:
+            raise ValueError('stale_after must be >= 1 frame')
+        self.stale_after = int(stale_after)
+        self._triggers = 0
+        self._att: tuple[int, Decoded] | None = None
+        self._rates: tuple[int, Decoded] | None = None
         self.samples = 0
         self.incomplete_dropped = 0
         self.invalid_samples = 0
@@ -44,12 +51,12 @@ class MruAssembler:
         self._att = self._rates = None
 
     def feed(self, dec: Decoded, t_s: float) -> MruSample | None:
-        """Feed one accepted frame received at t_s (monotonic seconds)."""
+        """Feed one accepted frame (t_s: receive time, monotonic seconds; informative)."""
         if dec.name == 'MRU_ATTITUDE':
-            self._att = (t_s, dec)
+            self._att = (self._triggers, dec)
             return None
         if dec.name == 'MRU_RATES':
-            self._rates = (t_s, dec)
+            self._rates = (self._triggers, dec)
             return None
         if dec.name != 'MRU_HEAVE':
             return None
@@ -58,6 +65,7 @@ class MruAssembler:
             # timeout covers it), not an invalid one
             self.incomplete_dropped += 1
             return None
+        self._triggers += 1
         s = dec.signals
         stale = []
         status = dec.status
@@ -66,8 +74,8 @@ class MruAssembler:
             if held is None:
                 stale.append(part)
                 continue
-            t_part, d = held
-            if t_s - t_part > self.stale_timeout_s:
+            k_part, d = held
+            if self._triggers - k_part > self.stale_after:
                 stale.append(part)
             status |= d.status
         if self._att is not None:

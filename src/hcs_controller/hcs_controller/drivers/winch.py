@@ -2,8 +2,9 @@
 
 WINCH_RELVEL (the measurement the control loop runs on) drives the output: every
 accepted frame yields a sample with the latest WINCH_ENCODER and WINCH_PRESSURE
-(none until both have been received once: "no sample yet" at start-up).
-valid only when both are fresh (within `stale_timeout_s`) and all status nibbles
+(none until both have been received once: "no sample yet" at start-up). valid
+only when neither part is stale (missing for more than `stale_after` relvel
+frames; counted in frames for the reason given in mru.py) and all status nibbles
 are 0. `status` is the OR of the three status nibbles (0 = OK), as for the MRU.
 ESTOP frames -> (active, source).
 """
@@ -43,10 +44,13 @@ def estop_fail_safe(dec: Decoded) -> bool:
 
 
 class WinchAssembler:
-    def __init__(self, stale_timeout_s: float):
-        self.stale_timeout_s = float(stale_timeout_s)
-        self._enc: tuple[float, Decoded] | None = None
-        self._press: tuple[float, Decoded] | None = None
+    def __init__(self, stale_after: int):
+        if int(stale_after) < 1:
+            raise ValueError('stale_after must be >= 1 frame')
+        self.stale_after = int(stale_after)
+        self._triggers = 0
+        self._enc: tuple[int, Decoded] | None = None
+        self._press: tuple[int, Decoded] | None = None
         self.samples = 0
         self.incomplete_dropped = 0
         self.invalid_samples = 0
@@ -61,10 +65,10 @@ class WinchAssembler:
         """WinchSample on WINCH_RELVEL, EStopSample on ESTOP, else None."""
         name = dec.name
         if name == 'WINCH_ENCODER':
-            self._enc = (t_s, dec)
+            self._enc = (self._triggers, dec)
             return None
         if name == 'WINCH_PRESSURE':
-            self._press = (t_s, dec)
+            self._press = (self._triggers, dec)
             return None
         if name == 'ESTOP':
             self.estops += 1
@@ -79,6 +83,7 @@ class WinchAssembler:
             # timeout covers it), not an invalid one
             self.incomplete_dropped += 1
             return None
+        self._triggers += 1
         stale = []
         status = dec.status
         drum = length = rope_speed = load = supply = 0.0
@@ -86,7 +91,7 @@ class WinchAssembler:
             if held is None:
                 stale.append(part)
                 continue
-            if t_s - held[0] > self.stale_timeout_s:
+            if self._triggers - held[0] > self.stale_after:
                 stale.append(part)
             status |= held[1].status
         if self._enc is not None:

@@ -13,16 +13,16 @@ from ..drivers.mru import FRAMES, MruAssembler
 from .driver_base import PUB_QOS, CanDriverNode, tune_process_for_latency
 
 PARAMS = [
-    ParamSpec('stale_timeout_s', 'double',
-              'attitude/rates older than this (relative to the heave frame) make the sample invalid',
-              min=0.001, max=10.0, read_only=True),
+    ParamSpec('stale_after_frames', 'int',
+              'attitude/rates not received for more than this many heave frames make the sample invalid',
+              min=1, max=10000, read_only=True),
 ]
 
 
 class MruDriver(CanDriverNode):
     def __init__(self, **kw):
         super().__init__('mru_driver', FRAMES, PARAMS, **kw)
-        self.assembler = MruAssembler(self.params['stale_timeout_s'])
+        self.assembler = MruAssembler(self.params['stale_after_frames'])
         self.pub = self.create_publisher(MruMotion, '/hcs/mru/motion', PUB_QOS)
         self.published = 0
         self._last_invalid = 0

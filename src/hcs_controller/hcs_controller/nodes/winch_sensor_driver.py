@@ -16,9 +16,9 @@ from ..drivers.winch import FRAMES, EStopSample, WinchAssembler, estop_fail_safe
 from .driver_base import PUB_QOS, CanDriverNode, tune_process_for_latency
 
 PARAMS = [
-    ParamSpec('stale_timeout_s', 'double',
-              'encoder/pressure older than this (relative to the relvel frame) make the sample invalid',
-              min=0.001, max=10.0, read_only=True),
+    ParamSpec('stale_after_frames', 'int',
+              'encoder/pressure not received for more than this many relvel frames make the sample invalid',
+              min=1, max=10000, read_only=True),
 ]
 
 
@@ -26,7 +26,7 @@ class WinchSensorDriver(CanDriverNode):
     def __init__(self, **kw):
         super().__init__('winch_sensor_driver', FRAMES, PARAMS, accept_repeat=estop_fail_safe,
                          **kw)
-        self.assembler = WinchAssembler(self.params['stale_timeout_s'])
+        self.assembler = WinchAssembler(self.params['stale_after_frames'])
         self.pub = self.create_publisher(WinchState, '/hcs/winch/state', PUB_QOS)
         self.estop_pub = self.create_publisher(EStop, '/hcs/safety/estop', PUB_QOS)
         self.published = 0
