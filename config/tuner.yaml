@@ -18,11 +18,11 @@ tuner:
     seed: 0
     # real-coded chromosome (kp, ki, kd), section 4.2.1; inside the controller's ranges
     kp_min: 0.0
-    kp_max: 5.0
+    kp_max: 3.0
     ki_min: 0.0
-    ki_max: 60.0
+    ki_max: 20.0
     kd_min: 0.0
-    kd_max: 0.5
+    kd_max: 0.3
     mutation_max: 0.5                # A of eq. (18)
     mutation_control: 0.25           # delta of eq. (18)
     mutation_scale: 0.1              # Gaussian step, fraction of each gene's range (0.05 on the camel
@@ -61,4 +61,5 @@ tuner:
     max_cpu_fraction: 0.5            # GA duty cycle: on a 2-core machine beside the real-time
                                      # plant/controller, half a core; 1.0 on a dedicated core
     worker_nice: 10
+    worker_sched_idle: false         # true: the GA only uses CPU time nobody else wants
     diagnostics_period_s: 1.0

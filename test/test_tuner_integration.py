@@ -39,8 +39,8 @@ DRIVERS = {'mru_driver': {'stale_timeout_s': 0.2}, 'winch_sensor_driver': {'stal
 PLANT = {'scenario': SCENARIO, 'servo_timeout_s': 0.3}
 BUDGET_S = 120.0
 FINAL_WINDOW_S = 20.0
-TUNER = {'scenario': SCENARIO, 'population_size': 12, 'generations_per_run': 8, 'horizon_s': 20.0,
-         'sea_min_window_s': 15.0, 'sea_window_s': 40.0, 'worker_nice': 10, 'max_cpu_fraction': 0.5}
+TUNER = {'scenario': SCENARIO, 'population_size': 10, 'generations_per_run': 8, 'horizon_s': 15.0,
+         'sea_min_window_s': 15.0, 'sea_window_s': 40.0, 'worker_nice': 19, 'max_cpu_fraction': 0.35}
 
 
 class Probe:

@@ -92,6 +92,8 @@ SPECS = [
     ParamSpec('max_cpu_fraction', 'double', 'duty cycle of the GA worker: after a generation of w s it '
               'sleeps w * (1/f - 1), leaving CPU to the real-time processes', 0.01, 1.0),
     ParamSpec('worker_nice', 'int', 'nice increment of the GA worker thread', 0, 19),
+    ParamSpec('worker_sched_idle', 'bool', 'run the GA worker thread under SCHED_IDLE (only on otherwise '
+              'idle CPU time; Linux)'),
     ParamSpec('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0),
 ]
 
@@ -227,8 +229,10 @@ class TunerNode(Node):
         try:
             if self.p['worker_nice']:
                 os.nice(self.p['worker_nice'])   # Linux: this thread only
-        except OSError:
-            pass
+            if self.p['worker_sched_idle'] and hasattr(os, 'SCHED_IDLE'):
+                os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))   # this thread only
+        except OSError as exc:
+            self.get_logger().warning(f'GA worker priority not lowered: {exc}')
         while not self._stop.is_set():
             try:
                 self._worker_step()
