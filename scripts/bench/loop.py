@@ -16,7 +16,7 @@ SERVO_CMD frame arrives from it.
 
 Pairing is exact, not "the next frame after": for the run the controller uses
 kp = 1, ki = kd = 0, setpoint 0, no rate limit, so its spool command is -measurement;
-frame i carries relative velocity (i mod 400 - 200) * 1e-4 m/s and the SERVO_CMD
+frame i carries relative velocity (i mod 1000 - 500) * 1e-4 m/s and the SERVO_CMD
 value names the frame it was computed from (first response per frame counts;
 frames without a response are reported as `unanswered`). The gains do not change
 the path being timed.
@@ -58,7 +58,7 @@ from hcs_controller.drivers.servo import MODE_ENUM
 ROOT = repo_root()
 OUT = ROOT / 'runs' / 'bench' / 'loop.json'
 LOGS = ROOT / 'runs' / 'bench' / 'loop_logs'
-CODES = 400
+CODES = 1000
 STEP_MPS = 1e-4
 ECHO_ID_OUT, ECHO_ID_BACK = 0x7F0, 0x7F1
 COMPENSATING = MODE_ENUM['COMPENSATING']
@@ -194,7 +194,18 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
         # --- baseline: raw round trip on the same bus, graph and device traffic still on
         echo = g.start_python('can_echo', ['-c', ECHO, url])
         rtt_bus = can.Bus(interface='remote', channel=url)
-        time.sleep(0.5)
+
+        def echo_ready():
+            rtt_bus.send(can.Message(arbitration_id=ECHO_ID_OUT, is_extended_id=False, data=b'ping'))
+            deadline = time.monotonic() + 0.2
+            while time.monotonic() < deadline:
+                m = rtt_bus.recv(0.05)
+                if m is not None and m.arbitration_id == ECHO_ID_BACK:
+                    return True
+            return False
+        wait(echo_ready, 60.0, 'the echo client')
+        while rtt_bus.recv(0.05) is not None:  # drain late echoes of the pings
+            pass
         rtts = []
         period = 1.0 / rate_hz
         t_end = time.monotonic() + rtt_s
@@ -226,13 +237,17 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
         for t, d in frames:
             code = int(round(-d.signals['Servo_SpoolCommand'] / STEP_MPS)) + CODES // 2
             by_code.setdefault(code, []).append(t)
+        with lock:
+            t_of_seq = {q: t for t, q in sent}
         lat = []
         unanswered = 0
         for t_in, seq in triggers:
             outs = by_code.get(seq % CODES, [])
             i = np.searchsorted(outs, t_in)
-            # the first response after t_in, before the same code comes round again
-            if i < len(outs) and outs[i] - t_in < CODES / rate_hz:
+            # the first response after t_in, and before the frame that carries the same
+            # code next (a later response belongs to that one)
+            bound = t_of_seq.get(seq + CODES, t_in + CODES / rate_hz)
+            if i < len(outs) and outs[i] < bound:
                 lat.append(outs[i] - t_in)
             else:
                 unanswered += 1
