@@ -17,9 +17,12 @@ Modes (the `mode` argument of step(), from the safety state machine, modes.py):
   COMPENSATING  the law above. Entering it (from any other mode) restarts the PID with
                 its integral at the current output (0 after ARMED), primes the
                 derivative with the current measurement (no derivative kick) and starts
-                the setpoint ramp at 0 (the payload held relative to the deck), so
-                the output continues from where it was: bumpless, and in any case never
-                more than `max_output_step` per period.
+                the setpoint ramp at the measured relative velocity (error 0 at entry),
+                from where it ramps to setpoint_mps. So the output continues from where
+                it was: bumpless, and in any case never more than `max_output_step` per
+                period. (Starting the ramp at 0 instead hands the loop the whole wave
+                velocity at entry as a step of error; under the rate limit that kick can
+                lock the payload's rope mode into a limit cycle at a short rope.)
                 With `open_loop` (the demo's --no-compensation baseline) it instead pays
                 the rope out at the ramped setpoint, open loop: u = r / K, no feedback,
                 no feedforward; same limits.
@@ -133,7 +136,7 @@ class HeaveControlLaw:
     def _enter_compensation(self, y: np.ndarray) -> None:
         self.pid.reset()
         self.ff.reset()
-        self.ramp.reset(0.0)
+        self.ramp.reset(np.where(np.isfinite(y), y, 0.0))
         self.pid.prime(self.ramp.value - y, y)
         self.pid.set_integral(np.where(np.isfinite(self.output), self.output, 0.0))
         self.compensating = True
