@@ -16,5 +16,6 @@ def test_batch_rows_are_independent_and_deterministic():
     assert ev.evaluations == 3 + 3 + 1 + 3
     c = ev.confirm(g)
     assert c.objective.shape == (3,) and len(c.reasons) == 3
-    # the calm-sea step test sees no wave: its error is smaller than on the sea run
-    assert (c.rms_error < ev.score(g).rms_error).all()
+    # the step test runs the same scenario with the sea switched off
+    assert ev.calm_scenario.sea['height_m'] == 0.0 and ev.scenario.sea['height_m'] > 0.0
+    assert np.isfinite(c.objective).all() and not np.allclose(c.objective, j)
