@@ -15,6 +15,7 @@ Samples are taken after each control step: arrays (N, T) of the truth fields, pl
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -63,6 +64,8 @@ def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
     else:
         plant.reset()
     law.reset()
+    sub = max(1, int(math.ceil(control_dt_s / plant.max_step_s - 1e-9)))
+    plant.precompute_kinematics(steps * control_dt_s, control_dt_s / sub)
     keys = tuple(record)
     # only the state is recorded per step; the truth fields are computed from it once
     # at the end (plant.truth_from_states, vectorised over time): the same values

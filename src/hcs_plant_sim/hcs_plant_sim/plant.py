@@ -288,6 +288,7 @@ class BatchPlant:
         n = self.n
         self.t_s = 0.0
         self._kin = self.points.evaluate_pv(0.0)
+        self._ktab = None
         pos, vel = self._kin
         it = self._i_tip
         ax, ay, az = (np.broadcast_to(pos[:, i], (n,)).copy() for i in it)
@@ -336,6 +337,7 @@ class BatchPlant:
         self._owned = False
         self._brake_any = bool(self.brake.any())
         self._kin = self.points.evaluate_pv(self.t_s)
+        self._ktab = None
         self._cache_t = None
 
     # ------------------------------------------------------------------ step
@@ -373,7 +375,7 @@ class BatchPlant:
         a = 0.5 * h
         m, g = self.m, self.g
         sqrt = math.sqrt
-        kin1 = self.points.evaluate_pv(self.t_s + h)
+        kin1 = self._next_kin(h)
         k0, k1 = self._kin, kin1
         ax = 0.5 * (float(k0[0, 0, 0]) + float(k1[0, 0, 0]))
         ay = 0.5 * (float(k0[0, 0, 1]) + float(k1[0, 0, 1]))
@@ -483,11 +485,38 @@ class BatchPlant:
         self.t_s += h
         self._kin = kin1
 
+    def precompute_kinematics(self, duration_s: float, h: float, max_bytes: float = 5e7) -> bool:
+        """Tabulate the vessel kinematics at t = k h (k = 1 .. duration/h) from the current
+        time on, so that fixed-step runs (run_closed_loop) look them up instead of
+        evaluating the wave sums every step. Values are identical; skipped (False) when
+        the table would exceed max_bytes (per-plant seas with many components)."""
+        steps = int(math.ceil(duration_s / h - 1e-9))
+        shape = self._kin.shape
+        if steps * shape[0] * shape[1] * shape[2] * 8 > max_bytes:
+            self._ktab = None
+            return False
+        t = self.t_s + h * np.arange(1, steps + 1)
+        self._ktab = self.points.evaluate_pv_many(t)
+        self._ktab_t = t
+        self._ktab_h = h
+        self._ktab_i = 0
+        return True
+
+    def _next_kin(self, h):
+        tab = self._ktab
+        if tab is not None:
+            i = self._ktab_i
+            if h == self._ktab_h and i < len(tab) and abs(self._ktab_t[i] - (self.t_s + h)) < 1e-9:
+                self._ktab_i = i + 1
+                return tab[i]
+            self._ktab = None
+        return self.points.evaluate_pv(self.t_s + h)
+
     def _substep(self, cmd, h, zoh):
         """One implicit step of every plant, arrays (N,) (see the module docstring)."""
         a = 0.5 * h
         m, g = self.m, self.g
-        kin1 = self.points.evaluate_pv(self.t_s + h)
+        kin1 = self._next_kin(h)
         # tip at t + h/2 (average of the exact end values: 2nd order like the step);
         # the tip is channels 0..2 of the point set
         mid = (self._kin[:, :, 0:3] + kin1[:, :, 0:3]) * 0.5
