@@ -103,9 +103,11 @@ class PointSet:
         self._names = []
         self._coef = []
         self._const = []
-        self._shared = bool(np.all(sea.phase_rad == sea.phase_rad[:1])
-                            and np.all(sea.amplitude_m == sea.amplitude_m[:1])
-                            and np.all(sea.omega_radps == sea.omega_radps[:1]))
+        # same amplitudes and frequencies in every plant (only the seeded phases differ,
+        # as for any seed list): one coefficient matrix serves all plants
+        self._same_coef = bool(np.all(sea.amplitude_m == sea.amplitude_m[:1])
+                               and np.all(sea.omega_radps == sea.omega_radps[:1]))
+        self._shared = bool(self._same_coef and np.all(sea.phase_rad == sea.phase_rad[:1]))
 
     def add(self, name, coef, const=0.0):
         self._names.append(name)
@@ -132,6 +134,11 @@ class PointSet:
             w = w[:1]
             self._omega = self.sea.omega_radps[0]
             self._phase = self.sea.phase_rad[0]
+        elif self._same_coef:
+            c = c[:1]
+            w = w[:1]
+            self._omega = self.sea.omega_radps[0]
+            self._phase = self.sea.phase_rad
         else:
             self._omega = self.sea.omega_radps
             self._phase = self.sea.phase_rad
@@ -158,14 +165,18 @@ class PointSet:
         if self._shared:
             v = sc @ self._pv0 + self._c2
             return v.reshape(2, 1, self._nc)
-        v = np.einsum('nk,nkc->nc', sc, self._pv) + self._c2
+        if self._same_coef:
+            v = sc @ self._pv0 + self._c2
+        else:
+            v = np.matmul(sc[:, None, :], self._pv)[:, 0, :] + self._c2
         return v.reshape(v.shape[0], 2, self._nc).transpose(1, 0, 2)
 
     def evaluate_pv_many(self, t_s) -> np.ndarray:
         """evaluate_pv at many times: array (T, 2, N|1, C)."""
         t = np.asarray(t_s, dtype=float)
-        out = np.empty((t.size, 2, self._pv.shape[0], self._nc))
-        step = max(1, 2_000_000 // max(1, self._pv.shape[0] * self._pv.shape[1]))
+        rows = self._phase.shape[0] if self._phase.ndim == 2 else 1
+        out = np.empty((t.size, 2, rows, self._nc))
+        step = max(1, 2_000_000 // max(1, rows * self._pv.shape[1]))      # ~16 MB per chunk
         for i0 in range(0, t.size, step):
             tt = t[i0:i0 + step]
             if self._shared:
@@ -173,11 +184,16 @@ class PointSet:
                 sc = np.concatenate([np.sin(a), np.cos(a)], axis=-1)  # (T, 2K)
                 v = sc @ self._pv0 + self._c2                          # (T, 2C)
                 out[i0:i0 + step] = v.reshape(tt.size, 2, 1, self._nc)
-            else:
-                a = tt[:, None, None] * self._omega[None] + self._phase[None]   # (T, N, K)
+            elif self._same_coef:
+                a = tt[:, None, None] * self._omega + self._phase[None]        # (T, N, K)
                 sc = np.concatenate([np.sin(a), np.cos(a)], axis=-1)
-                v = np.einsum('tnk,nkc->tnc', sc, self._pv) + self._c2
+                v = sc @ self._pv0 + self._c2                                   # (T, N, 2C)
                 out[i0:i0 + step] = v.reshape(tt.size, -1, 2, self._nc).transpose(0, 2, 1, 3)
+            else:
+                a = tt[None, :, None] * self._omega[:, None, :] + self._phase[:, None, :]  # (N, T, K)
+                sc = np.concatenate([np.sin(a), np.cos(a)], axis=-1)
+                v = np.matmul(sc, self._pv) + self._c2                            # (N, T, 2C)
+                out[i0:i0 + step] = v.reshape(v.shape[0], tt.size, 2, self._nc).transpose(1, 2, 0, 3)
         return out
 
     def evaluate(self, t_s: float, derivs=(0, 1)):
@@ -193,7 +209,10 @@ class PointSet:
                     v = v + self.const
                 out.append(v[None, :])
             else:
-                v = np.einsum('nk,nkc->nc', s, re) + np.einsum('nk,nkc->nc', co, im)
+                if self._same_coef:
+                    v = s @ re[0] + co @ im[0]
+                else:
+                    v = np.einsum('nk,nkc->nc', s, re) + np.einsum('nk,nkc->nc', co, im)
                 if d == 0:
                     v = v + self.const
                 out.append(v)
