@@ -58,10 +58,11 @@ controller:
 #     scores 0.984 / 0.991 in the paper cases but goes unstable at 15 m (jonswap_ss3) and
 #     in jonswap_ss4; the GA tuner can raise ki per sea state (paper section 4.2).
 #   - kp 0.5: kp >= 2 destabilises the 20 m rope.
-# Measured with these gains (scripts/bench/control.py, full scenarios): compensation
-# ratio paper_case1 0.977, paper_case2 0.986, jonswap_ss3 0.974, jonswap_ss4 0.980;
-# setpoint step overshoot < 1 %, steady-state error < 0.1 % (test_law_closed_loop.py).
+# Measured with these gains (scripts/bench/control.py, full scenarios, seeds 0-2):
+# compensation ratio paper_case1 0.977, paper_case2 0.986, jonswap_ss3 0.970,
+# jonswap_ss4 0.977; setpoint step overshoot 1.2 % / 0.2 %, steady-state error
+# 0.02 % / 0.01 % in the paper cases (test_law_closed_loop.py asserts < 2 % / < 1 %).
 # Feedforward of the crane tip is off by default: the supply vessel heaves coherently
 # with the crane vessel in these scenarios, so cancelling the tip alone leaves the
-# feedback a larger disturbance (the ratio drops); with a fixed target it helps
-# (0.984 -> 0.997 in paper_case1 with the target vessel's motion set to 0).
+# feedback a larger disturbance (paper_case1 0.977 -> 0.972, paper_case2 0.986 ->
+# 0.961); with a fixed target it helps (0.977 -> 0.996 and 0.987 -> 0.995).
