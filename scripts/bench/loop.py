@@ -204,21 +204,22 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
                     return True
             return False
         wait(echo_ready, 60.0, 'the echo client')
-        while rtt_bus.recv(0.05) is not None:  # drain late echoes of the pings
-            pass
+        t_drain = time.monotonic() + 0.3  # let late echoes of the pings go by
+        while time.monotonic() < t_drain:
+            rtt_bus.recv(0.05)
         rtts = []
         period = 1.0 / rate_hz
         t_end = time.monotonic() + rtt_s
+        k = 0
         while time.monotonic() < t_end:
+            k += 1
+            tag = k.to_bytes(4, 'little')
             ts = time.monotonic()
-            rtt_bus.send(can.Message(arbitration_id=ECHO_ID_OUT, is_extended_id=False,
-                                     data=ts.hex().encode()[:8]))
+            rtt_bus.send(can.Message(arbitration_id=ECHO_ID_OUT, is_extended_id=False, data=tag))
             deadline = ts + 0.5
-            while True:
-                m = rtt_bus.recv(max(0.0, deadline - time.monotonic()))
-                if m is None:
-                    break
-                if m.arbitration_id == ECHO_ID_BACK:
+            while time.monotonic() < deadline:
+                m = rtt_bus.recv(max(0.001, deadline - time.monotonic()))
+                if m is not None and m.arbitration_id == ECHO_ID_BACK and bytes(m.data) == tag:
                     rtts.append(time.monotonic() - ts)
                     break
             nxt = ts + period
