@@ -101,7 +101,8 @@ def pid_problem(scenario, horizon_s, control_dt_s):
     from hcs_plant_sim.scenario import load_scenario
     sc = load_scenario(scenario)
     return PopulationEvaluator(sc, None, limits=with_controller_fault_limits(None),
-                               duration_s=min(horizon_s, sc.duration_s), control_dt_s=control_dt_s)
+                               duration_s=min(horizon_s, sc.duration_s), control_dt_s=control_dt_s,
+                               delay_s=tuner_params()['model_delay_s'])
 
 
 def tuner_params() -> dict:

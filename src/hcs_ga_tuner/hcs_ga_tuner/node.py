@@ -65,6 +65,8 @@ SPECS = [
     ParamSpec('horizon_s', 'double', 'simulated horizon of one evaluation [s]', 1.0, 600.0),
     ParamSpec('model_control_dt_s', 'double', 'control period of the model [s]', 0.0005, 0.1),
     ParamSpec('model_seed', 'int', 'seed of the model (sensor noise, random sea part)', 0, 2 ** 31 - 1),
+    ParamSpec('model_delay_s', 'double', 'command transport delay in the model (whole control periods) [s]',
+              0.0, 1.0),
     ParamSpec('infeasible_penalty', 'double', 'objective x (1 + this) for candidates failing acceptance', 0.0, 1e6),
     ParamSpec('improvement_margin', 'double', 'relative improvement over the active gains needed to push',
               0.0, 0.99),
@@ -156,7 +158,8 @@ class TunerNode(Node):
             from . import sea_model  # plant + controller cores (heavy); config errors surface here
             self.model = sea_model.ModelBuilder(p['scenario'], p['controller_params_file'] or None,
                                                 self.weights, self.limits, p['horizon_s'],
-                                                p['model_control_dt_s'], p['model_seed'])
+                                                p['model_control_dt_s'], p['model_seed'],
+                                                delay_s=p['model_delay_s'])
             evaluator_factory = self.model.evaluator
         self.tuner = OnlineTuner(cfg, evaluator_factory)
         self.backoff = Backoff(p['retry_backoff_initial_s'], p['retry_backoff_max_s'])

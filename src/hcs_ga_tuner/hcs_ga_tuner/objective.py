@@ -206,6 +206,30 @@ def score_arrays(t_s, setpoint, response, compensating, output, weights: Objecti
                   accepted, reasons)
 
 
+class DelayedLaw:
+    """The law's command reaches the plant ``steps`` control periods late (the real
+    loop's transport delay: CAN frames, DDS, driver threads), so gains that only work
+    without latency are not chosen."""
+
+    def __init__(self, law, steps: int):
+        self.law = law
+        self.steps = int(steps)
+        self._buf = []
+
+    def reset(self):
+        self.law.reset()
+        self._buf = []
+
+    def step(self, sensors, dt_s, mode):
+        u = np.asarray(self.law.step(sensors, dt_s, mode), float)
+        if self.steps <= 0:
+            return u
+        self._buf.append(u)
+        if len(self._buf) <= self.steps:
+            return np.zeros_like(u)
+        return self._buf.pop(0)
+
+
 class PopulationEvaluator:
     """objective(X: (P, 3) gains) -> (P,) J, from one batch closed-loop simulation.
 
@@ -217,7 +241,8 @@ class PopulationEvaluator:
     def __init__(self, scenario, law_settings=None, weights: ObjectiveWeights | None = None,
                  limits: AcceptanceLimits | None = None, duration_s: float | None = None,
                  control_dt_s: float = 0.005, seed: int = 0, params=None, signal: str = 'truth',
-                 overshoot_test: str = 'calm_step', step_test_horizon_s: float = 15.0):
+                 overshoot_test: str = 'calm_step', step_test_horizon_s: float = 15.0,
+                 delay_s: float = 0.0):
         from hcs_plant_sim.scenario import load_scenario  # noqa: deferred (heavy, optional)
         from hcs_controller import law as law_mod
         self._law_mod = law_mod
@@ -248,6 +273,8 @@ class PopulationEvaluator:
         self.step_test_horizon_s = check_float(step_test_horizon_s, 'step_test_horizon_s', SOURCE, 0.0,
                                                lo_exclusive=True)
         self.calm_scenario = calm_copy(self.scenario)
+        self.delay_s = check_float(delay_s, 'delay_s', SOURCE, 0.0)
+        self.delay_steps = int(round(self.delay_s / self.control_dt_s))
         self.evaluations = 0
         self.last_scores: Scores | None = None
         self.last_result = None
@@ -259,6 +286,8 @@ class PopulationEvaluator:
         n = g.shape[0]
         law = self._law_mod.HeaveControlLaw(None, n=n, base=self.settings)
         law.set_gains(g[:, 0].copy(), g[:, 1].copy(), g[:, 2].copy())
+        if self.delay_steps:
+            law = DelayedLaw(law, self.delay_steps)
         kw = dict(n=n, duration_s=self.duration_s if duration_s is None else duration_s,
                   control_dt_s=self.control_dt_s, seed=self.seed, record=RECORD)
         if self.params is not None:

@@ -7,7 +7,9 @@ estimated MRU heave amplitude divided by the crane vessel's RAO from wave elevat
 to the vertical motion of the MRU point at that frequency (vessel.py, eq. 4-5:
 z_MRU = heave - pitch * x_MRU + roll * y_MRU). The model's controller timeline is
 ARMED at 0 and COMPENSATING from ``compensate_at_s``: each evaluation scores the
-setpoint step and the disturbance rejection over the horizon.
+setpoint step and the disturbance rejection over the horizon. ``delay_s`` delays the
+command by whole control periods (the real loop's CAN/DDS transport delay): without
+it the model accepts gains that drive the real loop into OVER_PRESSURE.
 """
 from __future__ import annotations
 
@@ -61,7 +63,8 @@ def with_controller_fault_limits(limits: AcceptanceLimits | None, controller_par
 class ModelBuilder:
     def __init__(self, scenario, controller_params_file=None, weights: ObjectiveWeights | None = None,
                  limits: AcceptanceLimits | None = None, horizon_s: float = 30.0,
-                 control_dt_s: float = 0.005, seed: int = 0, compensate_at_s: float = 1.0):
+                 control_dt_s: float = 0.005, seed: int = 0, compensate_at_s: float = 1.0,
+                 delay_s: float = 0.0):
         from hcs_controller.settings import settings_from_yaml
         from hcs_plant_sim.params import load_plant_params, merge_overrides
         from hcs_plant_sim.scenario import load_scenario
@@ -76,6 +79,7 @@ class ModelBuilder:
             raise ConfigError(SOURCE, 'horizon_s', f'must exceed compensate_at_s ({compensate_at_s})')
         self.control_dt_s = control_dt_s
         self.seed = int(seed)
+        self.delay_s = check_float(delay_s, 'model_delay_s', SOURCE, 0.0)
 
     def wave_height_m(self, sea: SeaState) -> float:
         """Crest-to-trough wave height (the scenario's `height_m`) for the estimate."""
@@ -97,4 +101,5 @@ class ModelBuilder:
 
     def evaluator(self, sea: SeaState) -> PopulationEvaluator:
         return PopulationEvaluator(self.scenario_for(sea), self.law_settings, self.weights, self.limits,
-                                   duration_s=self.horizon_s, control_dt_s=self.control_dt_s, seed=self.seed)
+                                   duration_s=self.horizon_s, control_dt_s=self.control_dt_s, seed=self.seed,
+                                   delay_s=self.delay_s)

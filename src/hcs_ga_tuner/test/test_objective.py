@@ -105,3 +105,22 @@ def test_fault_limits_of_the_controller_reject_candidates():
     s = score_arrays(T, sp, y, comp, u, ObjectiveWeights(), lim, load_pressure_pa=p, rope_speed_mps=v)
     assert s.accepted.tolist() == [True, False, False]
     assert 'load pressure' in s.reasons[1] and 'rope speed' in s.reasons[2]
+
+
+def test_delayed_law_shifts_the_command_by_whole_periods():
+    from hcs_ga_tuner.objective import DelayedLaw
+
+    class Ramp:
+        def __init__(self):
+            self.k = 0
+
+        def reset(self):
+            self.k = 0
+
+        def step(self, sensors, dt_s, mode):
+            self.k += 1
+            return np.full(2, float(self.k))
+    d = DelayedLaw(Ramp(), 3)
+    d.reset()
+    out = [d.step({}, 0.005, 'COMPENSATING')[0] for _ in range(6)]
+    assert out == [0.0, 0.0, 0.0, 1.0, 2.0, 3.0]
