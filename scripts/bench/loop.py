@@ -222,9 +222,9 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
                 if m is not None and m.arbitration_id == ECHO_ID_BACK and bytes(m.data) == tag:
                     rtts.append(time.monotonic() - ts)
                     break
-            nxt = ts + period
-            if nxt > time.monotonic():
-                time.sleep(nxt - time.monotonic())
+            pause = ts + period - time.monotonic()
+            if pause > 0:
+                time.sleep(pause)
         echo.stop(3.0)
         devices.stop()
         time.sleep(0.2)
