@@ -11,8 +11,9 @@ tuner:
     horizon_s: 30.0                  # simulated horizon per evaluation
     model_control_dt_s: 0.005        # the controller's 200 Hz
     model_seed: 0
-    model_delay_s: 0.01              # 2 control periods of command delay (CAN + DDS + drivers); with 0
-                                     # the model accepts gains that trip OVER_PRESSURE on the real graph
+    model_delay_s: 0.02              # 4 control periods of command delay (CAN + DDS + drivers, late
+                                     # frames on a loaded machine); with 0 the model accepts gains that
+                                     # trip OVER_PRESSURE on the real graph, 0.01 held only when idle
     # --- GA (improved = section 4.2.2; traditional = the paper's baseline)
     algorithm: improved
     population_size: 30
