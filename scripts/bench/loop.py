@@ -252,6 +252,10 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
                 lat.append(outs[i] - t_in)
             else:
                 unanswered += 1
+        if os.environ.get('HCS_LOOP_DUMP'):
+            np.savez(os.environ['HCS_LOOP_DUMP'] + f'_{topology}_{int(rate_hz)}.npz',
+                     lat=np.array(lat), trig=np.array(triggers),
+                     frames=np.array([(t, d.signals['Servo_SpoolCommand']) for t, d in frames]))
         res = stats_ms(lat)
         res.update({'missed': int(missed1 - missed0), 'missed_window_s': round(td1 - td0, 2),
                     'unanswered': unanswered, 'triggers': len(triggers),
