@@ -157,8 +157,10 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
             return probe.diag('controller').get('mode', state['mode'])
 
         def request(m):
-            r = probe.set_mode(m)
-            return r.mode
+            try:
+                return probe.set_mode(m, timeout_s=3.0).mode
+            except TimeoutError:  # a lost service response on the loaded machine: ask again
+                return mode()
 
         def arm():
             m = mode()
@@ -299,7 +301,14 @@ def main(argv=None) -> int:
         for rate in a.rates:
             key = str(int(rate))
             print(f'loop: {topo} at {rate:g} Hz for {a.duration:g} s ...', flush=True)
-            results.setdefault(topo, {})[key] = run_one(topo, rate, a.duration, rtt_s)
+            try:
+                results.setdefault(topo, {})[key] = run_one(topo, rate, a.duration, rtt_s)
+            except Exception as exc:  # noqa: BLE001 - report the case, keep the others
+                print(f'loop: {topo} at {rate:g} Hz failed: {exc!r}', flush=True)
+                results.setdefault(topo, {})[key] = {
+                    'error': repr(exc), 'p50_ms': None, 'p99_ms': None, 'max_ms': None, 'n': 0,
+                    'missed': None, 'unanswered': None,
+                    'baseline_can_rtt': {'p50_ms': None, 'p99_ms': None, 'max_ms': None, 'n': 0}}
     load = os.getloadavg()
     doc = {
         'benchmark': 'loop',
@@ -323,7 +332,7 @@ def main(argv=None) -> int:
             b = r['baseline_can_rtt']
             f = lambda v: f'{v:9.3f}' if v is not None else f"{'-':>9}"  # noqa: E731
             print(f"{topo:<15}{rate:>6}{f(r['p50_ms'])}{f(r['p99_ms'])}{f(r['max_ms'])}"
-                  f"{r['missed']:>8}{r['unanswered']:>8}{r['n']:>8}{f(b['p50_ms'])}{f(b['p99_ms'])}"
+                  f"{str(r['missed']):>8}{str(r['unanswered']):>8}{r['n']:>8}{f(b['p50_ms'])}{f(b['p99_ms'])}"
                   f"{f(b['max_ms'])}")
     print(f'wrote {a.out}')
     return 0
