@@ -5,9 +5,10 @@ controller:
   ros__parameters:
     # --- PID of eq. (15), parallel form u = kp*e + ki*int(e) + kd*de/dt, e in m/s.
     # Default gains: see "Default gains" at the end of this file.
-    kp: 0.5
-    ki: 20.0
-    kd: 0.2
+    kp: 0.1
+    ki: 10.0
+    kd: 0.05
+    kd_rope_length_ref_m: 20.0     # kd is the gain at 20 m and scales with the rope length
     antiwindup: back_calculation
     tracking_time_constant_s: 0.05
     i_clamp_min: -1.0
@@ -43,25 +44,26 @@ controller:
     supply_pressure_max_pa: 35000000.0
     diagnostics_period_s: 1.0
 
-# Default gains (kp 0.5, ki 20, kd 0.2, derivative filter 0.04 s, on the measurement):
-# chosen on the plant core (hcs_plant_sim, config/plant.yaml) by batch sweeps of
-# HeaveControlLaw over the scenarios. What limits them is the payload's axial mode on
-# the elastic rope, w0 = sqrt(EA / (L m)): 15.6 rad/s at 15 m, 13.3 at 20 m, 7 at 75 m
-# (the paper cases lower from 20 m to ~73 m), 2-4 % damped. Small-signal plant gain
-# spool -> relative velocity K = 2.6 m/s (measured: flat 0.5-7 rad/s, x10 at the mode).
-#   - kd (acceleration feedback) damps that mode: the closed loop s^3 + (2 z w0 + K w0^2 kd) s^2
-#     + w0^2 (1 + K kp) s + K w0^2 ki needs ki < w0^2 kd (1 + K kp) (Routh), so the long
-#     rope (small w0) sets the lower bound of kd; the 200 Hz sampling and the derivative
-#     filter set its upper bound at the short rope (limit cycle, slack rope, above ~0.22
-#     at 15 m). kd 0.2 with ki 20 is stable from 15 m to 75 m and in sea state 4.
-#   - ki: disturbance rejection at the wave frequency (|S| ~ w / (K ki)). ki 30 / kd 0.25
-#     scores 0.984 / 0.991 in the paper cases but goes unstable at 15 m (jonswap_ss3) and
-#     in jonswap_ss4; the GA tuner can raise ki per sea state (paper section 4.2).
-#   - kp 0.5: kp >= 2 destabilises the 20 m rope.
-# Measured with these gains (scripts/bench/control.py, full scenarios, seeds 0-2):
-# compensation ratio paper_case1 0.977, paper_case2 0.986, jonswap_ss3 0.970,
-# jonswap_ss4 0.977; setpoint step overshoot 1.2 % / 0.2 %, steady-state error
-# 0.02 % / 0.01 % in the paper cases (test_law_closed_loop.py asserts < 2 % / < 1 %).
+# Default gains (kp 0.1, ki 10, kd 0.05 at 20 m rope, kd scheduled ~ rope length,
+# derivative filter 0.04 s, on the measurement): chosen on the plant core by batch sweeps
+# of HeaveControlLaw WITH a transport delay in the loop, because the real graph has one
+# (sensor frame -> CAN -> driver -> DDS -> controller -> DDS -> servo driver -> CAN:
+# ./scripts/bench.sh loop). What limits them is the payload's axial mode on the elastic
+# rope, w0 = sqrt(EA / (L m)): 15.6 rad/s at 15 m, 13.3 at 20 m, 7 at 75 m, 2-4 % damped;
+# K = 2.6 m/s spool -> relative velocity.
+#   - kd damps that mode; Routh on s^3 + (2 z w0 + K w0^2 kd) s^2 + w0^2 (1 + K kp) s
+#     + K w0^2 ki asks ki < w0^2 kd (1 + K kp). w0^2 ~ 1/L, so kd ~ L keeps the margin at
+#     every rope length (kd_rope_length_ref_m); a kd fixed for the long rope over-drives
+#     the short one.
+#   - The earlier set (kp 0.5, ki 20, kd 0.2 fixed) scored 0.977 / 0.986 in the paper
+#     cases with zero delay but went unstable with one control period (5 ms) of delay:
+#     in the real graph it limit-cycled at the rope mode (demo ratio 0.23). This set keeps
+#     0.953 / 0.973 with 0 and 15 ms of delay (fails at 25 ms).
+# Measured with these gains (plant core, 180 s): compensation ratio paper_case1 0.953,
+# paper_case2 0.973, jonswap_ss4 0.950; calm-sea setpoint step: overshoot 0 %, settling
+# 2.6 s; in the sea (superposition, evaluation.py) 2.5 % / 0.4 %; steady-state error
+# 0.3 % / 0.2 %. level5_lowering is not stable with these gains (rope passes 48 m, the
+# pendulum resonance of the 13.9 s sea) -- see the README.
 # Feedforward of the crane tip is off by default: the supply vessel heaves coherently
 # with the crane vessel in these scenarios, so cancelling the tip alone leaves the
 # feedback a larger disturbance (paper_case1 0.977 -> 0.972, paper_case2 0.986 ->

@@ -152,7 +152,8 @@ start winch_sensor_driver "$BIN/hcs_controller/winch_sensor_driver" --ros-args -
 start servo_driver "$BIN/hcs_controller/servo_driver" --ros-args --params-file config/servo_driver.yaml "${CANP[@]}"
 CTRL_ARGS=(-p "setpoint_mps:=$SETPOINT_MPS" -p "setpoint_ramp_mps2:=$SETPOINT_RAMP")
 [ "$COMPENSATION" = 0 ] && CTRL_ARGS+=(-p open_loop:=true)
-start controller "$BIN/hcs_controller/controller" --ros-args --params-file config/controller.yaml "${CTRL_ARGS[@]}"
+start controller "$BIN/hcs_controller/controller" --ros-args --params-file config/controller.yaml \
+  --params-file config/sim_overrides.yaml "${CTRL_ARGS[@]}"
 if [ "$TUNER" = 1 ]; then
   start tuner "$BIN/hcs_ga_tuner/tuner" --ros-args --params-file config/tuner.yaml -p "scenario:=$SCENARIO"
 fi

@@ -72,6 +72,8 @@ class HeaveControlLaw:
                                  s['setpoint_filter_tc_s'])
         self.ff = Feedforward(s['rope_speed_gain_mps'], s['ff_lever_arm_x_m'], s['ff_lever_arm_y_m'],
                               s['feedforward_gain'], s['feedforward_filter_tc_s'])
+        self.kd_base = np.asarray(s['kd'], dtype=float)
+        self.kd_ref_length_m = float(s['kd_rope_length_ref_m'])
         self.feedforward_enabled = bool(s['feedforward_enabled'])
         self.open_loop = bool(s['open_loop'])
         self.output_limit = float(s['output_limit'])
@@ -81,11 +83,25 @@ class HeaveControlLaw:
     # ------------------------------------------------------------------ config
     @property
     def gains(self) -> tuple:
-        return self.pid.kp, self.pid.ki, self.pid.kd
+        return self.pid.kp, self.pid.ki, self.kd_base
 
     def set_gains(self, kp, ki, kd) -> None:
-        """Scalars or (N,) arrays; bumpless while compensating. ValueError if not finite."""
+        """Scalars or (N,) arrays; bumpless while compensating. ValueError if not finite.
+        kd is the gain at the reference rope length when kd scheduling is on."""
         self.pid.set_gains(kp, ki, kd, bumpless=self.compensating)
+        self.kd_base = np.asarray(kd, dtype=float)
+
+    def _schedule_kd(self, sensors) -> None:
+        """kd ~ rope length: the rope's axial mode w0^2 = EA / (L m) drops with L and the
+        Routh bound ki < w0^2 kd (1 + K kp) then asks for a kd growing with L; a kd fixed for
+        the long rope over-drives the short one (limit cycle, no delay margin)."""
+        if self.kd_ref_length_m <= 0.0 or 'rope_length_m' not in sensors:
+            return
+        length = self._vec(sensors['rope_length_m'])
+        scale = np.clip(np.where(np.isfinite(length), length, self.kd_ref_length_m)
+                        / self.kd_ref_length_m, 0.25, 4.0)
+        kd = self.kd_base * scale
+        self.pid.kd = kd.reshape(()) if self.kd_base.ndim == 0 and kd.size == 1 else kd
 
     def set_setpoint(self, setpoint_mps: float) -> None:
         """New target; the ramp takes the setpoint there. ValueError if not finite."""
@@ -197,6 +213,7 @@ class HeaveControlLaw:
         ok = np.isfinite(y) & np.isfinite(u_ff)
         u_ff_s = np.where(ok, u_ff, 0.0)
         e = r - y
+        self._schedule_kd(sensors)
         e_in = np.where(ok, e, np.nan)  # the PID leaves the state of those elements untouched
         u_pid = self._vec(self.pid.compute(e_in, dt, measurement=y, u_min=lo - u_ff_s,
                                            u_max=hi - u_ff_s))

@@ -39,6 +39,10 @@ SETTINGS: tuple[Setting, ...] = (
     Setting('kp', 'double', 'proportional gain [spool per m/s of velocity error]', 0.0, 50.0, dynamic=True),
     Setting('ki', 'double', 'integral gain [spool per m of integrated velocity error]', 0.0, 500.0, dynamic=True),
     Setting('kd', 'double', 'derivative gain [spool per m/s^2]', 0.0, 5.0, dynamic=True),
+    Setting('kd_rope_length_ref_m', 'double',
+            'schedule kd with the rope length: kd_active = kd * L / this (clipped to x0.25..x4); '
+            'the rope mode w0^2 = EA/(L m) falls with L, so kd ~ L keeps its damping; 0 = off [m]',
+            0.0, 10000.0),
     Setting('antiwindup', 'string', 'anti-windup strategy (control_toolbox names)', choices=ANTIWINDUP),
     Setting('tracking_time_constant_s', 'double',
             'back-calculation tracking time constant; 0 = control_toolbox default (kp/ki or sqrt(kd/ki))',

@@ -35,6 +35,8 @@ from __future__ import annotations
 import math
 import time
 
+import numpy as np
+
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: F401 (type of /diagnostics)
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
@@ -58,6 +60,11 @@ SENSOR_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                         history=HistoryPolicy.KEEP_LAST)
 RELIABLE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                           history=HistoryPolicy.KEEP_LAST)
+
+def _scalar(x) -> float:
+    """A gain of the single loop as a float (the law keeps (N,) or 0-d arrays)."""
+    return float(np.asarray(x, dtype=float).reshape(-1)[0])
+
 
 _WINCH_FIELDS = ('drum_speed_radps', 'rope_length_m', 'rope_speed_mps', 'relative_velocity_mps',
                  'load_pressure_pa', 'supply_pressure_pa', 'valid', 'status')
@@ -184,6 +191,7 @@ class ControllerNode(Node):
         w = self.monitor.winch or {}
         m = self.monitor.mru or {}
         s['relative_velocity_mps'] = w.get('relative_velocity_mps', math.nan)
+        s['rope_length_m'] = w.get('rope_length_m', math.nan)
         for k in ('heave_rate_mps', 'roll_rate_radps', 'pitch_rate_radps'):
             s[k] = m.get(k, math.nan)
         return s
@@ -243,9 +251,9 @@ class ControllerNode(Node):
             'i_term': float(law.terms['i'][0]),
             'd_term': float(law.terms['d'][0]),
             'ff_term': float(law.terms['ff'][0]),
-            'kp': float(law.pid.kp),
-            'ki': float(law.pid.ki),
-            'kd': float(law.pid.kd),
+            'kp': _scalar(law.gains[0]),
+            'ki': _scalar(law.gains[1]),
+            'kd': _scalar(law.gains[2]),
             'loop_period_s': self.loop_period_s,
         }
         for k, v in vals.items():
@@ -364,7 +372,8 @@ class ControllerNode(Node):
             'fault_flags': flags,
             'faults': ','.join(flag_names(flags)) or 'none',
             'last_transition': self.last_transition,
-            'kp': float(self.law.pid.kp), 'ki': float(self.law.pid.ki), 'kd': float(self.law.pid.kd),
+            'kp': _scalar(self.law.gains[0]), 'ki': _scalar(self.law.gains[1]),
+            'kd': _scalar(self.law.gains[2]), 'kd_active': _scalar(self.law.pid.kd),
             'gains_revision': self.gains_revision,
             'last_gain_change': self.last_gain_change,
             'gain_updates_rejected': self.gain_updates_rejected,
