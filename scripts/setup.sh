@@ -47,6 +47,7 @@ build_hash=$(hash_of $build_inputs; echo "$build_inputs")
 if [ "${HCS_FORCE_BUILD:-0}" = 1 ] || [ ! -f install/setup.bash ] \
    || [ "$(cat install/.hcs-build-hash 2>/dev/null)" != "$build_hash" ]; then
   echo "setup.sh: building the workspace with colcon"
+  mkdir -p log
   (
     # shellcheck disable=SC1091
     . .venv/bin/activate
