@@ -127,12 +127,14 @@ class ManagedProcess:
             except ProcessLookupError:
                 pass
 
-    def stop(self, timeout_s: float = 10.0) -> int:
-        """SIGINT, then SIGTERM, then SIGKILL; returns the exit code."""
+    def stop(self, timeout_s: float = 10.0, interrupted: bool = False) -> int:
+        """SIGINT (unless `interrupted`: already sent), then SIGTERM, then SIGKILL;
+        returns the exit code."""
         for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
             if not self.alive():
                 break
-            self.signal(sig)
+            if not (interrupted and sig == signal.SIGINT):
+                self.signal(sig)
             try:
                 self.proc.wait(wait_s)
             except subprocess.TimeoutExpired:
@@ -233,7 +235,7 @@ class Graph:
         for name, proc in reversed(list(self.procs.items())):
             proc.signal(signal.SIGINT)
         for name, proc in reversed(list(self.procs.items())):
-            codes[name] = proc.stop(timeout_s)
+            codes[name] = proc.stop(timeout_s, interrupted=True)
         if self.can is not None:
             codes['can_remote'] = self.can.stop(3.0)
             self.can = None
