@@ -94,7 +94,7 @@ stop_all() {  # SIGINT every group (recorder last), wait, escalate; no orphans
   STOPPING=1
   local i pid n deadline
   for i in "${!PIDS[@]}"; do
-    [ "${NAMES[$i]}" = recorder ] || [ "${NAMES[$i]}" = can_remote ] && continue
+    [ "${NAMES[$i]}" = recorder ] || [ "${NAMES[$i]}" = can_server ] && continue
     kill -INT -- "-${PIDS[$i]}" 2>/dev/null || true
   done
   for sig in INT TERM KILL; do
@@ -103,7 +103,7 @@ stop_all() {  # SIGINT every group (recorder last), wait, escalate; no orphans
       local alive=0
       for i in "${!PIDS[@]}"; do
         n=${NAMES[$i]}
-        [ "$n" = recorder ] || [ "$n" = can_remote ] && continue
+        [ "$n" = recorder ] || [ "$n" = can_server ] && continue
         kill -0 "${PIDS[$i]}" 2>/dev/null && alive=1
       done
       [ $alive = 0 ] && break
@@ -112,12 +112,12 @@ stop_all() {  # SIGINT every group (recorder last), wait, escalate; no orphans
     [ $alive = 0 ] && break
     for i in "${!PIDS[@]}"; do
       n=${NAMES[$i]}
-      [ "$n" = recorder ] || [ "$n" = can_remote ] && continue
+      [ "$n" = recorder ] || [ "$n" = can_server ] && continue
       kill -"$sig" -- "-${PIDS[$i]}" 2>/dev/null || true
     done
   done
   # the recorder last, so it sees the final messages, then the CAN server
-  for n in recorder can_remote; do
+  for n in recorder can_server; do
     for i in "${!PIDS[@]}"; do
       [ "${NAMES[$i]}" = "$n" ] || continue
       pid=${PIDS[$i]}
@@ -135,7 +135,7 @@ trap stop_all EXIT
 echo "demo.sh: scenario=$SCENARIO duration=${DURATION}s out=$OUT tuner=$TUNER compensation=$COMPENSATION"
 echo "demo.sh: ROS_DOMAIN_ID=$ROS_DOMAIN_ID, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE, CAN $CAN_URL"
 
-start can_remote python -m can_remote -i virtual -c "hcs$CAN_PORT" -H 127.0.0.1 -p "$CAN_PORT"
+start can_server python -m can_remote -i virtual -c "hcs$CAN_PORT" -H 127.0.0.1 -p "$CAN_PORT"
 for _ in $(seq 1 100); do
   python - "$CAN_PORT" <<'EOF' && break
 import socket, sys
