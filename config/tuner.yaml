@@ -63,6 +63,6 @@ tuner:
     generation_pause_s: 0.0          # minimum sleep between generations
     max_cpu_fraction: 0.5            # GA duty cycle: on a 2-core machine beside the real-time
                                      # plant/controller, half a core; 1.0 on a dedicated core
-    worker_nice: 10
-    worker_sched_idle: false         # true: the GA only uses CPU time nobody else wants
+    worker_nice: 19
+    worker_sched_idle: true          # the GA only uses CPU time nobody else wants (never the loop's)
     diagnostics_period_s: 1.0

@@ -74,7 +74,8 @@ def test_every_topic_recorded_with_consistent_counts(demo_run):
         assert topics.get(topic), f'no messages on {topic}'
     # Rates: the drivers publish per sensor frame (MRU 100 Hz, relative velocity at
     # the loop rate), the controller per control period (200 Hz). Allow for start-up.
-    span = {t: stamp_s(m[-1]) - stamp_s(m[0]) for t, m in topics.items() if t != '/diagnostics'}
+    span = {t: stamp_s(topics[t][-1]) - stamp_s(topics[t][0]) for t in EXPECTED_TOPICS
+            if t != '/diagnostics'}
     for topic, min_rate in (('/hcs/mru/motion', 50), ('/hcs/winch/state', 50),
                             ('/hcs/controller/status', 100), ('/hcs/servo/command', 100),
                             ('/hcs/sim/truth', 20)):
@@ -99,7 +100,9 @@ def test_can_frames_crossed_in_both_directions(demo_run):
     assert counter('mru_driver', 'rx') > 100, last.keys()
     assert counter('winch_sensor_driver', 'rx') > 100
     assert counter('servo_driver', 'tx') > 100
-    assert counter('plant_sim', 'servo_frames_rx') > 100 or counter('plant_sim', 'rx') > 100
+    # the emulated servo amplifier in the plant accepted the drivers' SERVO_CMD frames
+    assert counter('plant_sim', 'commands_accepted') > 100
+    assert counter('plant_sim', 'frames_sent') > 100
     # and the measured relative velocity reached the controller through CAN
     meas = np.array([m.measurement_mps for m in topics['/hcs/controller/status']])
     assert np.any(meas != 0.0)

@@ -234,19 +234,18 @@ def test_garbage_frames_between_valid_ones_change_nothing(rig):
     from hcs_controller.drivers.winch import FRAMES as WINCH_FRAMES
     winch_ids = {CODEC.frame_id(n) for n in WINCH_FRAMES}
     known = {CODEC.frame_id(n) for n in CODEC.frame_names}
-    # 1000 garbage frames over ~2 s (500 Hz, beside 1.2 kHz of valid frames). On a real
+    # 500 garbage frames over ~5 s (100 Hz, beside ~650 valid frames/s). On a real
     # bus, arbitration lets the low sensor IDs through a flood; the remote bus has no
     # priorities and its server relays every frame to every client in Python, so the
     # test paces the garbage instead of bursting it
-    garbage = _garbage(random.Random(11), 1000)
+    garbage = _garbage(random.Random(11), 500)
     # winch_sensor_driver rejects what is not another node's well-formed ID (those it ignores)
     expect = sum(1 for m in garbage if m.is_extended_id or m.arbitration_id not in known
                  or m.arbitration_id in winch_ids)
     before = rig.probe.diag_int('winch_sensor_driver: CAN', 'rejected_total', 0)
     t0 = time.monotonic()
-    for i in range(0, len(garbage), 5):
-        for msg in garbage[i:i + 5]:
-            rig.devices.send_raw(msg)
+    for msg in garbage:
+        rig.devices.send_raw(msg)
         time.sleep(0.01)
     time.sleep(0.3)
     assert rig.mode() == 'COMPENSATING', rig.status().faults

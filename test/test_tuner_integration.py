@@ -38,13 +38,13 @@ POOR_GAINS = {'kp': 0.1, 'ki': 0.5, 'kd': 0.0}     # stable but sluggish on the 
 # test machine frames are late by tens of ms now and then, which latches a FAULT; that
 # is not what this test is about (the watchdogs have their own tests).
 CONTROLLER = {**POOR_GAINS, 'mru_timeout_s': 0.1, 'sensor_timeout_s': 0.1}
-DRIVERS = {'mru_driver': {'stale_timeout_s': 0.2}, 'winch_sensor_driver': {'stale_timeout_s': 0.2},
-           'servo_driver': {'watchdog_timeout_s': 0.2}}
+DRIVERS = {'mru_driver': {}, 'winch_sensor_driver': {}, 'servo_driver': {'watchdog_timeout_s': 0.2}}
 PLANT = {'scenario': SCENARIO, 'servo_timeout_s': 0.3}
 BUDGET_S = 120.0
 FINAL_WINDOW_S = 20.0
 TUNER = {'scenario': SCENARIO, 'population_size': 10, 'generations_per_run': 8, 'horizon_s': 15.0,
-         'sea_min_window_s': 25.0, 'sea_window_s': 40.0, 'worker_nice': 19, 'max_cpu_fraction': 0.35}
+         'sea_min_window_s': 25.0, 'sea_window_s': 40.0, 'worker_nice': 19, 'worker_sched_idle': True,
+         'max_cpu_fraction': 0.35}
 
 
 class Probe:
