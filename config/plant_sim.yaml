@@ -13,7 +13,7 @@ plant_sim:
     loop_period_s: 0.002           # wall-clock wake-up of the pacing loop (catches up in sub-steps)
     max_catch_up_s: 0.1            # behind by more than this: count an overrun and skip ahead
     mru_rate_hz: 100.0             # MRU frames, 100-200 Hz
-    sensor_rate_hz: 100.0          # winch sensor frames (relative velocity, encoder, pressures)
+    sensor_rate_hz: 200.0          # winch sensor frames (relative velocity, encoder, pressures): the loop rate
     servo_status_rate_hz: 50.0
     truth_rate_hz: 100.0           # /hcs/sim/truth
     diagnostics_period_s: 1.0
