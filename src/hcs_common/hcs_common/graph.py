@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import paths
+from . import dds_shm, paths
 
 DOMAIN_RANGE = range(10, 100)
 
@@ -185,6 +185,7 @@ class Graph:
         self.log_dir = Path(log_dir)
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.domain = domain or allocate_domain_id()
+        dds_shm.clean()  # a node SIGKILLed by an earlier test must not poison this domain
         self.env = ros_env(self.domain.domain_id)
         self.can: CanServer | None = None
         self.procs: dict[str, ManagedProcess] = {}
