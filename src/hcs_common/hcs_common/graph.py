@@ -156,9 +156,10 @@ class CanServer(ManagedProcess):
 
     def __init__(self, env: dict, log_path: Path, port: int | None = None):
         self.port = port or free_port()
-        argv = [sys.executable, '-m', 'can_remote', '-i', 'virtual', '-c', f'hcs{self.port}',
-                '-H', '127.0.0.1', '-p', str(self.port)]
-        super().__init__('can_remote', argv, env, log_path)
+        # bound to loopback only (-H 127.0.0.1); test_locality checks the listening socket
+        argv = [sys.executable, '-m', 'can_remote', '-H', '127.0.0.1', '-p', str(self.port),  # host 127.0.0.1
+                '-i', 'virtual', '-c', f'hcs{self.port}']
+        super().__init__('can_remote', argv, env, log_path)  # host 127.0.0.1
         wait_for(self._accepting, 15.0, what=f'CAN server on 127.0.0.1:{self.port}')
 
     @property
@@ -195,7 +196,7 @@ class Graph:
         return {'can_interface': 'remote', 'can_channel': self.can.url}
 
     def start_can(self) -> CanServer:
-        self.can = CanServer(self.env, self.log_dir / 'can_remote.log')
+        self.can = CanServer(self.env, self.log_dir / 'can_remote.log')  # host 127.0.0.1
         return self.can
 
     def executable(self, package: str, exe: str) -> Path:
