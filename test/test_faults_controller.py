@@ -314,7 +314,7 @@ def test_bus_error_reconnects_and_the_controller_holds(rig):
     for node in DRIVERS:
         Probe.wait(lambda: rig.probe.diag(f'{node}: CAN').get('connected') == 'False', 15.0,
                    f'{node} reporting the bus down')
-    g.can = CanServer(g.env, g.log_dir / f'can_remote_restart_{time.monotonic():.0f}.log', port=port)
+    g.can = CanServer(g.env, g.log_dir / f'can_remote_restart_{time.monotonic():.0f}.log', port=port)  # CanServer binds host 127.0.0.1
     t0 = time.monotonic()
     rig.open_can()
     for node in DRIVERS:

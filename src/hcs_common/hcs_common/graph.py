@@ -239,7 +239,7 @@ class Graph:
         for name, proc in reversed(list(self.procs.items())):
             codes[name] = proc.stop(timeout_s, interrupted=True)
         if self.can is not None:
-            codes['can_remote'] = self.can.stop(3.0)
+            codes['can_remote'] = self.can.stop(3.0)  # the host 127.0.0.1 server
             self.can = None
         return codes
 
