@@ -274,7 +274,7 @@ def test_bus_error_reconnect(rig):
     for node in ('winch_sensor_driver', 'mru_driver', 'servo_driver'):
         Probe.wait(lambda: rig.probe.diag(f'{node}: CAN').get('connected') == 'False', 15.0,
                    f'{node} reporting the bus down')
-    g.can = CanServer(g.env, g.log_dir / 'can_remote2.log', port=port)
+    g.can = CanServer(g.env, g.log_dir / 'can_remote2.log', port=port)  # CanServer binds host 127.0.0.1
     rig.open_can()
     for node in ('winch_sensor_driver', 'mru_driver', 'servo_driver'):
         Probe.wait(lambda: rig.probe.diag_int(f'{node}: CAN', 'reconnects') >= 1

@@ -62,7 +62,7 @@ def test_every_script_sources_env_or_sets_localhost():
     root = repo_root()
     for script in list((root / 'scripts').glob('*.sh')) + [root / '.ci' / 'run']:
         text = script.read_text()
-        starts_ros = any(s in text for s in ('install/lib', 'can_remote', 'rclpy', 'pytest', 'bench/'))
+        starts_ros = any(s in text for s in ('install/lib', 'can_remote', 'rclpy', 'pytest', 'bench/'))  # host 127.0.0.1 check below
         if script.name == 'env.sh' or not starts_ros:
             continue
         assert ('scripts/env.sh' in text or 'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in text), script
