@@ -185,3 +185,12 @@ class CanDriverNode(Node):
         if self._rx_thread.is_alive():
             self._rx_thread.join(2.0)
         self.bus.shutdown()
+
+
+def fill_message(msg, stamp, frame_id: str, sample, fields: tuple):
+    """Stamp `msg` with the receive time and copy the named fields from a decoded sample."""
+    msg.header.stamp = stamp.to_msg()
+    msg.header.frame_id = frame_id
+    for name in fields:
+        setattr(msg, name, getattr(sample, name))
+    return msg

@@ -10,7 +10,10 @@ from hcs_msgs.msg import MruMotion
 from hcs_common.ros_helpers import OK, WARN, ParamSpec, run_nodes
 
 from ..drivers.mru import FRAMES, MruAssembler
-from .driver_base import PUB_QOS, CanDriverNode, tune_process_for_latency
+from .driver_base import PUB_QOS, CanDriverNode, fill_message, tune_process_for_latency
+
+MRU_FIELDS = ('heave_m', 'heave_rate_mps', 'heave_accel_mps2', 'roll_rad', 'pitch_rad',
+              'roll_rate_radps', 'pitch_rate_radps', 'valid', 'status')
 
 PARAMS = [
     ParamSpec('stale_after_frames', 'int',
@@ -32,18 +35,7 @@ class MruDriver(CanDriverNode):
         s = self.assembler.feed(dec, t_s)
         if s is None:
             return
-        m = MruMotion()
-        m.header.stamp = stamp.to_msg()
-        m.header.frame_id = 'mru'
-        m.heave_m = s.heave_m
-        m.heave_rate_mps = s.heave_rate_mps
-        m.heave_accel_mps2 = s.heave_accel_mps2
-        m.roll_rad = s.roll_rad
-        m.pitch_rad = s.pitch_rad
-        m.roll_rate_radps = s.roll_rate_radps
-        m.pitch_rate_radps = s.pitch_rate_radps
-        m.valid = s.valid
-        m.status = s.status
+        m = fill_message(MruMotion(), stamp, 'mru', s, MRU_FIELDS)
         self.pub.publish(m)
         self.published += 1
 

@@ -13,7 +13,10 @@ from hcs_msgs.msg import EStop, WinchState
 from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
 
 from ..drivers.winch import FRAMES, EStopSample, WinchAssembler, estop_fail_safe
-from .driver_base import PUB_QOS, CanDriverNode, tune_process_for_latency
+from .driver_base import PUB_QOS, CanDriverNode, fill_message, tune_process_for_latency
+
+WINCH_FIELDS = ('drum_speed_radps', 'rope_length_m', 'rope_speed_mps', 'relative_velocity_mps',
+                'load_pressure_pa', 'supply_pressure_pa', 'valid', 'status')
 
 PARAMS = [
     ParamSpec('stale_after_frames', 'int',
@@ -52,17 +55,7 @@ class WinchSensorDriver(CanDriverNode):
                     self.get_logger().error(f'E-stop active ({s.source}, status {s.status})')
             self.estop_active = s.active
             return
-        m = WinchState()
-        m.header.stamp = stamp.to_msg()
-        m.header.frame_id = 'winch'
-        m.drum_speed_radps = s.drum_speed_radps
-        m.rope_length_m = s.rope_length_m
-        m.rope_speed_mps = s.rope_speed_mps
-        m.relative_velocity_mps = s.relative_velocity_mps
-        m.load_pressure_pa = s.load_pressure_pa
-        m.supply_pressure_pa = s.supply_pressure_pa
-        m.valid = s.valid
-        m.status = s.status
+        m = fill_message(WinchState(), stamp, 'winch', s, WINCH_FIELDS)
         self.pub.publish(m)
         self.published += 1
 
