@@ -115,6 +115,35 @@ class Scores:
     settling_time_s: np.ndarray
     accepted: np.ndarray = field(default=None)
     reasons: list = field(default_factory=list)
+    # graded constraint violation (see ``score_arrays``): 0 where every check passes,
+    # growing with how far the worst-off check is missed; inf for a non-finite run
+    violation: np.ndarray = field(default=None)
+    growth_ratio: np.ndarray = field(default=None)   # RMS e last quarter / second quarter
+
+
+def penalised_objective(objective, accepted, violation=None, infeasible_penalty: float = 1.0,
+                        violation_penalty: float = 0.0) -> np.ndarray:
+    """What the GA minimises (the tuner and the bench alike), (P,) arrays:
+
+        J_ga = J                                               if accepted
+        J_ga = J * (1 + infeasible_penalty + violation_penalty * V)   otherwise
+
+    with V the graded violation of ``score_arrays`` (summed over the sea run and the
+    calm step test). The flat factor (1 + infeasible_penalty) alone gives no direction
+    inside the infeasible region: there J of the unstable candidates is nearly flat
+    (limit cycles bounded by the rate limit and saturation; the large-kd corner even
+    scores a *lower* J than the near-feasible high-ki ones), so a population without a
+    feasible member drifts. V grows with the instability (overshoot beyond the limit,
+    growth ratio, saturation, pressure/speed beyond the fault margin), so selection
+    pulls toward the acceptable region. ``accepted`` is unchanged by any of this.
+    """
+    j = np.asarray(objective, float)
+    acc = np.asarray(accepted, bool)
+    v = np.zeros(j.shape) if violation is None else np.asarray(violation, float)
+    with np.errstate(invalid='ignore', over='ignore'):
+        pen = j * (1.0 + infeasible_penalty + violation_penalty * v)
+    pen = np.where(np.isfinite(pen), pen, np.inf)
+    return np.where(acc, j, pen)
 
 
 def score_arrays(t_s, setpoint, response, compensating, output, weights: ObjectiveWeights,
@@ -171,6 +200,8 @@ def score_arrays(t_s, setpoint, response, compensating, output, weights: Objecti
     rms2 = np.sqrt(np.mean(q2 * q2, axis=1))
     rms4 = np.sqrt(np.mean(q4 * q4, axis=1))
     stable = finite & (rms4 <= limits.growth_limit * rms2 + 1e-6)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        growth = np.where(finite, rms4 / np.maximum(rms2, 1e-12), np.inf)
     sat = np.mean(np.abs(uw) >= 0.999, axis=1)
     rms_e = np.sqrt(np.mean(e * e, axis=1))
     settle = metrics.settling_time_s(tw, yw, np.full(n, final), t_step_s=tw[0]) if step != 0 \
@@ -186,6 +217,19 @@ def score_arrays(t_s, setpoint, response, compensating, output, weights: Objecti
     v_ok = ~(v_peak > limits.limit_margin * limits.max_rope_speed_mps)
     os_ok = (os_frac <= limits.max_overshoot) if check_overshoot else np.ones(n, bool)
     accepted = stable & os_ok & within & p_ok & v_ok
+    # graded violation V (dimensionless sum, each term 0 while its check passes):
+    # growth ratio beyond growth_limit (relative), overshoot beyond max_overshoot (as a
+    # fraction of the step, when checked), saturated share beyond the limit, |u| beyond 1,
+    # load pressure / rope speed beyond limit_margin x the FAULT limit (relative)
+    with np.errstate(invalid='ignore', divide='ignore'):
+        u_peak = np.abs(uw).max(axis=1)
+        viol = (np.maximum(growth / limits.growth_limit - 1.0, 0.0)
+                + (np.maximum(os_frac - limits.max_overshoot, 0.0) if check_overshoot else 0.0)
+                + np.maximum(sat - limits.max_saturation_fraction, 0.0)
+                + np.maximum(u_peak - 1.0, 0.0)
+                + np.maximum(p_peak / (limits.limit_margin * limits.max_load_pressure_pa) - 1.0, 0.0)
+                + np.maximum(v_peak / (limits.limit_margin * limits.max_rope_speed_mps) - 1.0, 0.0))
+    viol = np.where(finite & np.isfinite(viol), viol, np.inf)
     reasons = []
     for k in range(n):
         r = []
@@ -203,7 +247,7 @@ def score_arrays(t_s, setpoint, response, compensating, output, weights: Objecti
                      f'{limits.max_rope_speed_mps:.2f} m/s fault limit')
         reasons.append('; '.join(r))
     return Scores(j, mae, mder, iae, os_iae, os_frac, rms_e, sat, stable, np.asarray(settle, float),
-                  accepted, reasons)
+                  accepted, reasons, viol, growth)
 
 
 class DelayedLaw:
