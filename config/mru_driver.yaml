@@ -6,6 +6,8 @@ mru_driver:
     can_channel: ws://127.0.0.1:54001/
     can_bitrate: 0            # bit/s; 0 = leave the bus its own (500000 on a vessel)
     dbc_file: ''              # '' = config/hcs.dbc
+    can_acceptance_filter: true   # bus filters for the frames this node reads (kernel on
+                                  # socketcan, server side on remote); false = see and count all
     recv_timeout_s: 0.1       # receive thread wake-up on a silent bus (shutdown checks only)
     reconnect_backoff_s: 0.2  # first retry delay after a bus error, doubling to 5 s
     diagnostics_period_s: 1.0

@@ -9,6 +9,8 @@ plant_sim:
     can_channel: ws://127.0.0.1:54001/
     can_bitrate: 0                 # 0 = leave the bus its own
     dbc_file: ''                   # '' = config/hcs.dbc
+    can_acceptance_filter: true   # bus filters for the frames this node reads (kernel on
+                                  # socketcan, server side on remote); false = see and count all
     physics_rate_hz: 1000.0        # physics sub-steps (>= 1 kHz), paced by the wall clock
     loop_period_s: 0.002           # wall-clock wake-up of the pacing loop (catches up in sub-steps)
     max_catch_up_s: 0.1            # behind by more than this: count an overrun and skip ahead

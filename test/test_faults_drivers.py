@@ -33,8 +33,11 @@ class Rig:
     def __init__(self, tmp):
         self.graph = Graph(tmp)
         self.graph.start_can()
+        # winch_sensor_driver without its acceptance filter sees (and must count) every
+        # frame on the bus; the other two keep the configured filter
         for exe in ('mru_driver', 'winch_sensor_driver', 'servo_driver'):
-            self.graph.start('hcs_controller', exe, f'{exe}.yaml', can=True)
+            over = {'can_acceptance_filter': False} if exe == 'winch_sensor_driver' else None
+            self.graph.start('hcs_controller', exe, f'{exe}.yaml', over, can=True)
         self.probe = Probe(self.graph.domain.domain_id)
         self.open_can()
 
@@ -163,12 +166,20 @@ def test_garbage_frames_are_counted_and_publishing_continues(rig):
     n = 1000
     for msg in _garbage(random.Random(4), n):
         assert rig.devices.send_raw(msg)
-    # winch_sensor_driver validates all of them; the others do not validate frames with
-    # another node's ID (counted as ignored), so they reject the 3/5 with foreign IDs/flags
-    expect = {'winch_sensor_driver': n, 'mru_driver': 3 * n // 5, 'servo_driver': 3 * n // 5}
-    for node, b in before.items():
-        Probe.wait(lambda: rejected(f'{node}: CAN') >= b + expect[node], 15.0,
-                   f'{node} counting {expect[node]} rejects')
+    # winch_sensor_driver (no acceptance filter) validates all of them; mru_driver and
+    # servo_driver open the bus with filters for their own frames, so the server never
+    # forwards them a WINCH_RELVEL, unknown or extended frame: nothing to reject
+    b = before['winch_sensor_driver']
+    Probe.wait(lambda: rejected('winch_sensor_driver: CAN') >= b + n, 15.0,
+               f'winch_sensor_driver counting {n} rejects')
+    t_done = time.monotonic()
+    for node in ('mru_driver', 'servo_driver'):
+        Probe.wait(lambda: rig.probe.diag_times.get(f'{node}: CAN', -1.0) > t_done + 0.1, 10.0,
+                   f'{node} diagnostics after the garbage')
+        d = rig.probe.diag(f'{node}: CAN')
+        assert d['acceptance_filter'] == 'True', d
+        assert rejected(f'{node}: CAN') == before[node], (node, d)
+    assert rig.probe.diag('winch_sensor_driver: CAN')['acceptance_filter'] == 'False'
     d = rig.probe.diag('winch_sensor_driver: CAN')
     for reason in ('checksum', 'dlc', 'unknown_id', 'extended_id', 'remote_frame'):
         assert int(d[f'rejected_{reason}']) >= n // 5, (reason, d)

@@ -66,7 +66,8 @@ TARGETS = {'200': {'separate_p99_ms': 2.0, 'single_process_p99_ms': 1.0, 'missed
 
 ECHO = r'''
 import sys, can
-bus = can.Bus(interface='remote', channel=sys.argv[1])
+bus = can.Bus(interface='remote', channel=sys.argv[1],
+              can_filters=[{'can_id': 0x7F0, 'can_mask': 0x7FF, 'extended': False}])
 while True:
     m = bus.recv(1.0)
     if m is not None and m.arbitration_id == 0x7F0 and not m.is_extended_id:
@@ -134,9 +135,14 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
         probe = Probe(g.domain.domain_id, name='loop_bench_probe', topics=('diagnostics',))
         url = g.can.url
         codec = CanCodec()
-        devices = DeviceEmulator(can.Bus(interface='remote', channel=url), codec)
+        # each client's acceptance filters make the server forward it only what it reads
+        # (the devices read nothing; the drivers filter by config/*.yaml)
+        devices = DeviceEmulator(can.Bus(interface='remote', channel=url,
+                                         can_filters=codec.acceptance_filters(())), codec)
         devices.generators['WINCH_RELVEL'] = lambda seq: {'RelVel_Velocity': code_value(seq)}
-        recorder = FrameRecorder(can.Bus(interface='remote', channel=url), ('SERVO_CMD',), codec)
+        recorder = FrameRecorder(can.Bus(interface='remote', channel=url,
+                                         can_filters=codec.acceptance_filters(('SERVO_CMD',))),
+                                 ('SERVO_CMD',), codec)
         sent: list[tuple[float, int]] = []
         lock = threading.Lock()
 
@@ -195,7 +201,8 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
         missed1, td1 = fresh_diag(t1)
         # --- baseline: raw round trip on the same bus, graph and device traffic still on
         echo = g.start_python('can_echo', ['-c', ECHO, url])
-        rtt_bus = can.Bus(interface='remote', channel=url)
+        rtt_bus = can.Bus(interface='remote', channel=url,
+                          can_filters=[{'can_id': ECHO_ID_BACK, 'can_mask': 0x7FF, 'extended': False}])
 
         def echo_ready():
             rtt_bus.send(can.Message(arbitration_id=ECHO_ID_OUT, is_extended_id=False, data=b'ping'))

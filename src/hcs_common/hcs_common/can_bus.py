@@ -41,12 +41,15 @@ class SupervisedBus:
     the bus is reopened after `reconnect_backoff_s` (doubling up to a cap)."""
 
     def __init__(self, interface: str, channel: str, bitrate: int = 0,
-                 reconnect_backoff_s: float = 0.2, max_backoff_s: float = 5.0, opener=open_bus):
+                 reconnect_backoff_s: float = 0.2, max_backoff_s: float = 5.0, opener=open_bus,
+                 can_filters: list[dict] | None = None):
         # Validate the configuration now: a bad interface name is a start-up error.
         if interface not in can.VALID_INTERFACES:
             raise BusConfigError(
                 f"unknown CAN interface '{interface}'; valid: {', '.join(sorted(can.VALID_INTERFACES))}")
         self.interface, self.channel, self.bitrate = interface, channel, bitrate
+        # acceptance filters, given to every (re)opened bus (None = receive everything)
+        self.can_filters = can_filters
         self._opener = opener
         self._lock = threading.Lock()
         self._bus: can.BusABC | None = None
@@ -73,7 +76,8 @@ class SupervisedBus:
         if now < self._next_attempt:
             return False
         try:
-            self._bus = self._opener(self.interface, self.channel, self.bitrate)
+            kw = {} if self.can_filters is None else {'can_filters': self.can_filters}
+            self._bus = self._opener(self.interface, self.channel, self.bitrate, **kw)
             if self.bus_errors:
                 self.reconnects += 1
             self._backoff = self._backoff0

@@ -128,6 +128,19 @@ class CanCodec:
         self.last_encode_clamped: list[str] = []
 
     # -- lookup -----------------------------------------------------------
+    def acceptance_filters(self, names) -> list[dict]:
+        """python-can ``can_filters`` that pass exactly the named DBC frames.
+
+        Given to the bus at open, they filter before a frame reaches the node: in the
+        kernel on socketcan, in the server on python-can-remote (it opens its per-client
+        bus with the client's config), so frames a node does not consume cost it nothing.
+        No names: a filter that passes no DBC frame (a transmit-only client).
+        """
+        specs = [self._by_name[n] for n in names]   # KeyError names an unknown frame
+        if not specs:
+            return [{'can_id': 0x1FFFFFFF, 'can_mask': 0x1FFFFFFF, 'extended': True}]
+        return [{'can_id': s.frame_id, 'can_mask': 0x7FF, 'extended': False} for s in specs]
+
     def frame_id(self, name: str) -> int:
         return self._by_name[name].frame_id
 

@@ -28,3 +28,31 @@ def test_virtual_roundtrip_and_reconnect():
     finally:
         a.shutdown()
         b.shutdown()
+
+
+def test_acceptance_filters_pass_only_the_named_frames():
+    from hcs_common.can_codec import CanCodec
+    codec = CanCodec()
+    tx = SupervisedBus('virtual', 'hcs_filter_bus', reconnect_backoff_s=0.0)
+    rx = SupervisedBus('virtual', 'hcs_filter_bus', reconnect_backoff_s=0.0,
+                       can_filters=codec.acceptance_filters(('SERVO_CMD',)))
+    none = SupervisedBus('virtual', 'hcs_filter_bus', reconnect_backoff_s=0.0,
+                         can_filters=codec.acceptance_filters(()))
+    try:
+        cmd = codec.frame_id('SERVO_CMD')
+        for fid, ext in ((codec.frame_id('MRU_HEAVE'), False), (cmd, True), (cmd, False), (0x7E0, False)):
+            assert tx.send(can.Message(arbitration_id=fid, is_extended_id=ext, data=bytes(8)))
+        got = []
+        while (m := rx.recv(timeout=0.2)) is not None:
+            got.append((m.arbitration_id, m.is_extended_id))
+        assert got == [(cmd, False)]
+        assert none.recv(timeout=0.2) is None
+    finally:
+        for b in (tx, rx, none):
+            b.shutdown()
+
+
+def test_acceptance_filters_unknown_frame_name_is_an_error():
+    from hcs_common.can_codec import CanCodec
+    with pytest.raises(KeyError):
+        CanCodec().acceptance_filters(('NO_SUCH_FRAME',))

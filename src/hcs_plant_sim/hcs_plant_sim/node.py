@@ -41,6 +41,9 @@ PARAMS = [
     ParamSpec('can_channel', 'string', 'python-can channel', read_only=True),
     ParamSpec('can_bitrate', 'int', 'bit/s, 0 = leave the bus its own', min=0, read_only=True),
     ParamSpec('dbc_file', 'string', "DBC ('' = config/hcs.dbc)", read_only=True),
+    ParamSpec('can_acceptance_filter', 'bool',
+              'open the bus with a filter for SERVO_CMD, the one frame the emulated amplifier reads',
+              read_only=True),
     ParamSpec('physics_rate_hz', 'double', 'physics sub-step rate', min=1000.0, max=100000.0, read_only=True),
     ParamSpec('loop_period_s', 'double', 'pacing loop wake-up period', min=0.0005, max=0.05, read_only=True),
     ParamSpec('max_catch_up_s', 'double', 'overrun threshold', min=0.005, max=10.0, read_only=True),
@@ -81,7 +84,9 @@ class PlantSimNode(Node):
         self.winch = WinchSensors(self.codec, p['sensor_rate_hz'], p['relvel_noise_mps'],
                                   p['pressure_noise_pa'], seed=p['seed'] + 202)
         self.servo = ServoAmplifier(self.codec, p['servo_timeout_s'], p['servo_status_rate_hz'])
-        self.bus = SupervisedBus(p['can_interface'], p['can_channel'], p['can_bitrate'])
+        filters = self.codec.acceptance_filters(('SERVO_CMD',)) if p['can_acceptance_filter'] else None
+        self.bus = SupervisedBus(p['can_interface'], p['can_channel'], p['can_bitrate'],
+                                 can_filters=filters)
         self.truth_pub = self.create_publisher(PlantTruth, '/hcs/sim/truth', 10)
         self.truth_period = 1.0 / p['truth_rate_hz']
         self._next_truth = 0.0

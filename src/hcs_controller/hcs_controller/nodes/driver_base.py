@@ -38,6 +38,10 @@ BUS_PARAMS = [
     ParamSpec('can_bitrate', 'int', 'bit/s; 0 = leave the bus its own', min=0, max=8_000_000,
               read_only=True),
     ParamSpec('dbc_file', 'string', "DBC path; '' = config/hcs.dbc", read_only=True),
+    ParamSpec('can_acceptance_filter', 'bool',
+              'open the bus with filters for the DBC frames this node consumes (kernel on '
+              'socketcan, server side on remote); false = receive and count every frame',
+              read_only=True),
     ParamSpec('recv_timeout_s', 'double',
               'receive-thread wake-up when the bus is silent (only for shutdown checks)',
               min=0.001, max=5.0, read_only=True),
@@ -89,8 +93,9 @@ class CanDriverNode(Node):
         self.receiver = FrameReceiver(self.codec, frames, accept_repeat=accept_repeat)
         self.handler_errors = 0
         self._stop = threading.Event()
+        filters = self.codec.acceptance_filters(frames) if p['can_acceptance_filter'] else None
         self.bus = SupervisedBus(p['can_interface'], p['can_channel'], p['can_bitrate'],
-                                 reconnect_backoff_s=p['reconnect_backoff_s'])
+                                 reconnect_backoff_s=p['reconnect_backoff_s'], can_filters=filters)
         if not self.bus.connected:
             self.get_logger().warning(
                 f"CAN bus {p['can_interface']}:{p['can_channel']} not open yet "
@@ -156,7 +161,8 @@ class CanDriverNode(Node):
         return OK, '', {}
 
     def _collect(self):
-        values = {'interface': self.params['can_interface'], 'channel': self.params['can_channel']}
+        values = {'interface': self.params['can_interface'], 'channel': self.params['can_channel'],
+                  'acceptance_filter': self.params['can_acceptance_filter']}
         values.update(self.bus.counters())
         values['last_bus_error'] = self.bus.last_error
         values.update(self.receiver.stats())
