@@ -125,23 +125,26 @@ def penalised_objective(objective, accepted, violation=None, infeasible_penalty:
                         violation_penalty: float = 0.0) -> np.ndarray:
     """What the GA minimises (the tuner and the bench alike), (P,) arrays:
 
-        J_ga = J                                               if accepted
-        J_ga = J * (1 + infeasible_penalty + violation_penalty * V)   otherwise
+        J_ga = J                                                   if accepted
+        J_ga = (1 + infeasible_penalty) * J + violation_penalty * V  otherwise
 
-    with V the graded violation of ``score_arrays`` (summed over the sea run and the
-    calm step test). The flat factor (1 + infeasible_penalty) alone gives no direction
-    inside the infeasible region: there J of the unstable candidates is nearly flat
-    (limit cycles bounded by the rate limit and saturation; the large-kd corner even
-    scores a *lower* J than the near-feasible high-ki ones), so a population without a
-    feasible member drifts. V grows with the instability (overshoot beyond the limit,
-    growth ratio, saturation, pressure/speed beyond the fault margin), so selection
-    pulls toward the acceptable region. ``accepted`` is unchanged by any of this.
+    with V >= 0 the graded violation of ``score_arrays`` (summed over the sea run and
+    the calm step test), dimensionless, so ``violation_penalty`` is in units of J.
+    The flat factor (1 + infeasible_penalty) alone gives no direction inside the
+    infeasible region: there J of the unstable candidates is nearly flat (limit cycles
+    bounded by the rate limit and saturation; with a command delay the large-kd corner
+    even scores a *lower* J than the nearly stable high-ki candidates), so a population
+    without a feasible member drifts to the wrong corner. V grows with how unstable a
+    candidate is (overshoot beyond the limit, growth ratio, saturation, pressure/speed
+    beyond the fault margin); with ``violation_penalty`` well above the J spread of the
+    unstable candidates, V orders them and selection climbs toward the acceptable
+    region. ``accepted`` is unchanged by any of this.
     """
     j = np.asarray(objective, float)
     acc = np.asarray(accepted, bool)
     v = np.zeros(j.shape) if violation is None else np.asarray(violation, float)
     with np.errstate(invalid='ignore', over='ignore'):
-        pen = j * (1.0 + infeasible_penalty + violation_penalty * v)
+        pen = (1.0 + infeasible_penalty) * j + violation_penalty * v
     pen = np.where(np.isfinite(pen), pen, np.inf)
     return np.where(acc, j, pen)
 
