@@ -38,7 +38,16 @@ tuner:
     weight_abs_error_rate: 0.01
     weight_iae: 0.05
     weight_overshoot: 0.5
-    infeasible_penalty: 1.0          # J x 2 for candidates failing acceptance
+    # GA objective of a candidate failing acceptance (objective.penalised_objective):
+    # (1 + infeasible_penalty) x J + violation_penalty x V, V = graded violation (overshoot beyond
+    # max_overshoot as a fraction of the step + growth ratio beyond growth_limit (relative) +
+    # saturated share beyond the limit + pressure/rope speed beyond the fault margin (relative)).
+    # Why graded: with the model delay most of the box is unstable and there J is flat (~2-4,
+    # bounded limit cycles; the large-kd corner even scores lower than nearly stable gains), so a
+    # population without an accepted member drifted to the wrong corner (bench ga: no accepted
+    # gains). violation_penalty (units of J) is well above that J spread, so V orders them.
+    infeasible_penalty: 1.0
+    violation_penalty: 10.0
     # --- acceptance before a push
     improvement_margin: 0.05         # best accepted J must be 5 % below the active gains' J
     max_overshoot: 0.02              # paper: overshoot < 2 %

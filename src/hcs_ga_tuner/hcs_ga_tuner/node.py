@@ -68,6 +68,8 @@ SPECS = [
     ParamSpec('model_delay_s', 'double', 'command transport delay in the model (whole control periods) [s]',
               0.0, 1.0),
     ParamSpec('infeasible_penalty', 'double', 'objective x (1 + this) for candidates failing acceptance', 0.0, 1e6),
+    ParamSpec('violation_penalty', 'double', 'plus this x the graded violation V for candidates failing '
+              'acceptance [units of J]', 0.0, 1e6),
     ParamSpec('improvement_margin', 'double', 'relative improvement over the active gains needed to push',
               0.0, 0.99),
     ParamSpec('max_overshoot', 'double', 'acceptance: overshoot fraction on the model (paper: < 2 %)', 0.0, 1.0),
@@ -145,6 +147,7 @@ class TunerNode(Node):
             algorithm=p['algorithm'], population_size=p['population_size'],
             generations_per_run=p['generations_per_run'], seed=p['seed'], ga_params=ga_params,
             improvement_margin=p['improvement_margin'], infeasible_penalty=p['infeasible_penalty'],
+            violation_penalty=p['violation_penalty'],
             push_only_when_compensating=p['push_only_when_compensating'],
             sea_change_freq_fraction=p['sea_change_freq_fraction'],
             sea_change_amplitude_fraction=p['sea_change_amplitude_fraction'],

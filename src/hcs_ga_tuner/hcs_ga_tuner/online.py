@@ -18,9 +18,13 @@ must pass it too. Both are batch simulations of the whole population.
 Push rule: the best *accepted* candidate of the current model (the champion) is
 proposed when its objective is below the active gains' objective on the same model
 by at least ``improvement_margin`` (relative), and (by default) only while the
-controller is COMPENSATING. Candidates failing acceptance are kept in the GA but
-their objective is multiplied by (1 + ``infeasible_penalty``) so the search is
-steered into the acceptable region.
+controller is COMPENSATING. Candidates failing acceptance are kept in the GA with
+the penalised objective of ``objective.penalised_objective``:
+(1 + ``infeasible_penalty``) x J + ``violation_penalty`` x V, V the graded violation
+(how far beyond the overshoot, growth, saturation and fault limits the candidate is),
+so the search is steered into the acceptable region even when no member of the
+population is acceptable yet. The champion is chosen by the raw J among accepted
+candidates only.
 """
 from __future__ import annotations
 
@@ -35,7 +39,7 @@ from hcs_common.config import ConfigError
 
 from .ga_base import Bounds, check_float, check_int
 from .improved_ga import ImprovedGA
-from .objective import Scores
+from .objective import Scores, penalised_objective
 from .sea_state import SeaState
 from .traditional_ga import TraditionalGA
 
@@ -53,6 +57,7 @@ class TunerConfig:
     ga_params: dict = field(default_factory=dict)
     improvement_margin: float = 0.05
     infeasible_penalty: float = 1.0
+    violation_penalty: float = 0.0
     push_only_when_compensating: bool = True
     sea_change_freq_fraction: float = 0.1
     sea_change_amplitude_fraction: float = 0.25
@@ -68,6 +73,7 @@ class TunerConfig:
         check_int(self.generations_per_run, 'generations_per_run', SOURCE, 1)
         check_float(self.improvement_margin, 'improvement_margin', SOURCE, 0.0, 1.0, hi_exclusive=True)
         check_float(self.infeasible_penalty, 'infeasible_penalty', SOURCE, 0.0)
+        check_float(self.violation_penalty, 'violation_penalty', SOURCE, 0.0)
         check_float(self.sea_change_freq_fraction, 'sea_change_freq_fraction', SOURCE, 0.0, lo_exclusive=True)
         check_float(self.sea_change_amplitude_fraction, 'sea_change_amplitude_fraction', SOURCE, 0.0,
                     lo_exclusive=True)
@@ -201,14 +207,17 @@ class OnlineTuner:
         j = np.asarray(scores.objective, float)
         acc = np.asarray(scores.accepted, bool)
         self.total_evaluations += rows.shape[0]
+        viol = _violation(scores, j.shape)
         step = None
         confirm = getattr(self.evaluator, 'confirm', None)
         if confirm is not None:             # full acceptance: the calm-sea step response
             step = confirm(rows)
             self.total_evaluations += rows.shape[0]
             acc = acc & np.asarray(step.accepted, bool)
+            viol = viol + _violation(step, j.shape)
         p = x.shape[0]
-        j_ga = np.where(acc[:p], j[:p], j[:p] * (1.0 + self.cfg.infeasible_penalty))
+        j_ga = penalised_objective(j[:p], acc[:p], viol[:p], self.cfg.infeasible_penalty,
+                                   self.cfg.violation_penalty)
         stats = self.ga.tell(j_ga)
         ok = acc[:p] & np.isfinite(j[:p])
         if ok.any():
@@ -257,6 +266,12 @@ class OnlineTuner:
         if self.cfg.push_only_when_compensating and mode != 'COMPENSATING':
             return None, f'controller mode {mode or "unknown"} (pushes only while COMPENSATING)'
         return self.champion, (f'J {self.champion_objective:.4g} < active {self.active_objective:.4g}')
+
+
+def _violation(scores: Scores, shape) -> np.ndarray:
+    """Graded violation of a Scores (zeros when the evaluator does not provide one)."""
+    v = getattr(scores, 'violation', None)
+    return np.zeros(shape) if v is None else np.asarray(v, float).reshape(shape)
 
 
 def _row(scores: Scores, k: int, step: Scores | None = None) -> dict:

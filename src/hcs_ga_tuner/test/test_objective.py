@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from hcs_common.config import ConfigError
-from hcs_ga_tuner.objective import AcceptanceLimits, ObjectiveWeights, score_arrays
+from hcs_ga_tuner.objective import AcceptanceLimits, ObjectiveWeights, penalised_objective, score_arrays
 
 DT = 0.01
 T = np.arange(0, 40, DT)
@@ -105,6 +105,60 @@ def test_fault_limits_of_the_controller_reject_candidates():
     s = score_arrays(T, sp, y, comp, u, ObjectiveWeights(), lim, load_pressure_pa=p, rope_speed_mps=v)
     assert s.accepted.tolist() == [True, False, False]
     assert 'load pressure' in s.reasons[1] and 'rope speed' in s.reasons[2]
+
+
+def test_graded_violation_orders_infeasible_candidates_by_instability():
+    """V is 0 for an accepted run and grows with how unstable a run is: faster growing
+    oscillations, larger overshoot, longer saturation, higher peak pressure."""
+    sp, y, comp, u = arrays(zetas=(0.9,) * 4)
+    y = y.copy()
+    for k, rate in enumerate((0.0, 0.05, 0.1, 0.2)):               # growth rate of an oscillation
+        y[k] += 0.002 * np.exp(rate * T) * np.sin(3 * T) * comp
+    s = score_arrays(T, sp, y, comp, u, ObjectiveWeights())
+    assert s.accepted.tolist() == [True, False, False, False]
+    assert s.violation[0] == 0.0
+    assert np.all(np.diff(s.violation) > 0)
+    assert np.all(np.diff(s.growth_ratio) > 0)
+
+    sp, y, comp, u = arrays(zetas=(0.9, 0.5, 0.3, 0.1))             # overshoot 0.2 %, 16 %, 37 %, 73 %
+    s = score_arrays(T, sp, y, comp, u, ObjectiveWeights())
+    assert s.violation[0] == 0.0 and np.all(np.diff(s.violation) > 0)
+    np.testing.assert_allclose(s.violation[1:], s.overshoot_fraction[1:] - 0.02, rtol=1e-9)
+    # not checked -> not counted
+    s = score_arrays(T, sp, y, comp, u, ObjectiveWeights(), check_overshoot=False)
+    assert np.all(s.violation == 0.0)
+
+    sp, y, comp, u = arrays(zetas=(0.9,) * 3)
+    u = u.copy()
+    n = comp.sum()
+    u[1, np.nonzero(comp)[0][:n // 4]] = 1.0                       # saturated 25 % / 50 % of the window
+    u[2, np.nonzero(comp)[0][:n // 2]] = 1.0
+    p = np.full(y.shape, 1.0e7)
+    p[2, comp] = 4.0e7                                             # and beyond the pressure fault margin
+    lim = AcceptanceLimits(max_load_pressure_pa=3.5e7)
+    s = score_arrays(T, sp, y, comp, u, ObjectiveWeights(), lim, load_pressure_pa=p)
+    assert s.violation[0] == 0.0
+    assert s.violation[1] == pytest.approx(0.25 - 0.05, abs=0.01)
+    assert s.violation[2] == pytest.approx((0.5 - 0.05) + (4.0e7 / (0.9 * 3.5e7) - 1.0), abs=0.01)
+
+    sp, y, comp, u = arrays(zetas=(0.9, 0.9))
+    y = y.copy()
+    y[1, 2000] = np.nan
+    assert np.isinf(score_arrays(T, sp, y, comp, u, ObjectiveWeights()).violation[1])
+
+
+def test_penalised_objective_keeps_accepted_and_grades_the_rest():
+    j = np.array([0.5, 2.0, 2.0, 1.0, np.inf])
+    acc = np.array([True, False, False, False, False])
+    v = np.array([0.0, 0.5, 3.0, 0.1, np.inf])
+    pen = penalised_objective(j, acc, v, infeasible_penalty=1.0, violation_penalty=10.0)
+    np.testing.assert_allclose(pen[:4], [0.5, 2 * 2.0 + 5.0, 2 * 2.0 + 30.0, 2 * 1.0 + 1.0])
+    assert np.isinf(pen[4])
+    # a flat J in the infeasible region is ordered by V alone
+    assert pen[1] < pen[2]
+    # without the graded term: the old flat factor J x (1 + infeasible_penalty)
+    np.testing.assert_allclose(penalised_objective(j, acc, v, 1.0, 0.0)[:4], [0.5, 4.0, 4.0, 2.0])
+    np.testing.assert_allclose(penalised_objective(j, acc, None, 0.5)[:4], [0.5, 3.0, 3.0, 1.5])
 
 
 def test_delayed_law_shifts_the_command_by_whole_periods():

@@ -120,6 +120,7 @@ def test_seeded_and_reproducible():
     ({'population_size': 0}, 'population_size'),
     ({'algorithm': 'annealing'}, 'algorithm'),
     ({'improvement_margin': -0.1}, 'improvement_margin'),
+    ({'violation_penalty': -1.0}, 'violation_penalty'),
     ({'ga_params': {'mutation_max': 0.1, 'mutation_control': 0.2}}, 'mutation_control'),
 ])
 def test_bad_configuration_fails_at_start(kw, key):
@@ -154,3 +155,49 @@ def test_champion_must_pass_the_confirming_step_test():
     assert t.champion is not None and t.champion[2] >= 0.2
     assert 'step_overshoot_fraction' in t.champion_scores
     assert t.champion_objective < 0.5
+
+
+class CornerModel:
+    """Only a small corner is acceptable (kp < 1, ki < 10, kd < 0.05 of the bounds below);
+    outside it J is flat (a bounded limit cycle) and V grows with the distance from the
+    corner -- the shape of the delayed PID problem."""
+
+    OPT = np.array([0.5, 5.0, 0.025])
+
+    def __init__(self, sea):
+        self.sea = sea
+
+    def score(self, g):
+        g = np.atleast_2d(g)
+        lim = np.array([1.0, 10.0, 0.05])
+        acc = np.all(g < lim, axis=1)
+        j = np.where(acc, 0.1 + np.sum(((g - self.OPT) / lim) ** 2, axis=1), 3.0)
+        v = np.sum(np.maximum(g / lim - 1.0, 0.0), axis=1)
+        n = len(j)
+        z = np.zeros(n)
+        return Scores(j, z, z, z, z, z, z, z, np.ones(n, bool), z, acc,
+                      ['' if a else 'unstable' for a in acc], violation=v)
+
+
+def test_graded_penalty_leads_a_population_without_acceptable_members_into_the_corner():
+    """Seeded (deterministic) statistics over 10 runs of 10 generations of 20: with the flat
+    factor alone (violation_penalty 0) the GA finds the 0.1 % corner about as often as
+    random sampling would; with the graded term it climbs V into it."""
+    bounds = {'kp': (0.0, 10.0), 'ki': (0.0, 100.0), 'kd': (0.0, 0.5)}
+    found = {}
+    for w in (0.0, 10.0):
+        hits = 0
+        for seed in range(10):
+            cfg = TunerConfig(bounds=bounds, population_size=20, generations_per_run=10, seed=seed,
+                              violation_penalty=w, ga_params={'mutation_scale': 0.1})
+            t = OnlineTuner(cfg, CornerModel)
+            t.set_active((5.0, 50.0, 0.25))                                # far outside the corner
+            t.update_sea(sea())
+            for _ in range(10):
+                t.generation()
+            hits += t.champion is not None
+            if t.champion is not None:
+                assert np.all(np.array(t.champion) < [1.0, 10.0, 0.05])     # champions are accepted only
+        found[w] = hits
+    assert found[10.0] >= 7
+    assert found[10.0] >= found[0.0] + 4
