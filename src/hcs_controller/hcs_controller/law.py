@@ -37,6 +37,8 @@ and d terms, and the rate limit bounds whatever is left.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .feedforward import Feedforward, crane_tip_vz_mps
@@ -98,8 +100,9 @@ class HeaveControlLaw:
         if self.kd_ref_length_m <= 0.0 or 'rope_length_m' not in sensors:
             return
         length = self._vec(sensors['rope_length_m'])
-        scale = np.clip(np.where(np.isfinite(length), length, self.kd_ref_length_m)
-                        / self.kd_ref_length_m, 0.25, 4.0)
+        if not np.isfinite(length).all():
+            length = np.where(np.isfinite(length), length, self.kd_ref_length_m)
+        scale = np.minimum(np.maximum(length / self.kd_ref_length_m, 0.25), 4.0)   # = np.clip
         kd = self.kd_base * scale
         self.pid.kd = kd.reshape(()) if self.kd_base.ndim == 0 and kd.size == 1 else kd
 
@@ -166,7 +169,7 @@ class HeaveControlLaw:
         if mode not in MODES:
             raise ValueError(f'unknown mode {mode!r}; expected one of {MODES}')
         dt = float(dt_s)
-        if not np.isfinite(dt) or dt < 0:
+        if not math.isfinite(dt) or dt < 0:
             raise ValueError(f'dt_s must be finite and >= 0, got {dt_s}')
         self.mode = mode
         y = self._vec(sensors['relative_velocity_mps'])
@@ -208,15 +211,30 @@ class HeaveControlLaw:
 
         if self.feedforward_enabled:
             u_ff = self._vec(self.ff(sensors, dt))
+            ok = np.isfinite(y) & np.isfinite(u_ff)
         else:
             u_ff = np.zeros(self.n)
-        ok = np.isfinite(y) & np.isfinite(u_ff)
-        u_ff_s = np.where(ok, u_ff, 0.0)
+            ok = np.isfinite(y)
+        # every input finite (the usual case): the masks would select everything and are
+        # skipped below; the arithmetic is the same either way
+        every = bool(ok.all())
+        u_ff_s = u_ff if every else np.where(ok, u_ff, 0.0)
         e = r - y
         self._schedule_kd(sensors)
-        e_in = np.where(ok, e, np.nan)  # the PID leaves the state of those elements untouched
-        u_pid = self._vec(self.pid.compute(e_in, dt, measurement=y, u_min=lo - u_ff_s,
-                                           u_max=hi - u_ff_s))
+        e_in = e if every else np.where(ok, e, np.nan)  # the PID leaves those elements' state alone
+        if self.feedforward_enabled:
+            u_min, u_max = lo - u_ff_s, hi - u_ff_s
+        else:
+            u_min, u_max = lo, hi                          # lo - 0.0 == lo exactly
+        u_pid = self._vec(self.pid.compute(e_in, dt, measurement=y, u_min=u_min, u_max=u_max))
+        if every and np.isfinite(u_pid).all():
+            u = np.minimum(np.maximum(u_pid + u_ff_s, lo), hi)                 # = np.clip
+            self.nonfinite = np.zeros(self.n, dtype=bool)
+            self.error = e
+            self.terms = {'p': self._vec(self.pid.p_term), 'i': self._vec(self.pid.i_term).copy(),
+                          'd': self._vec(self.pid.d_term), 'ff': u_ff_s}
+            self.output = u
+            return u.copy()
         ok = ok & np.isfinite(u_pid)
         u = np.where(ok, np.clip(np.where(ok, u_pid, 0.0) + u_ff_s, lo, hi), 0.0)
         self.nonfinite = ~ok

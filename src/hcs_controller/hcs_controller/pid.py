@@ -96,6 +96,8 @@ class Pid:
         if np.any(~np.isfinite(self.derivative_filter_tc_s)) or np.any(self.derivative_filter_tc_s < 0):
             raise ValueError('derivative_filter_tc_s must be finite and >= 0')
         self.kp = self.ki = self.kd = _arr(0.0)
+        self._alpha_cache = None
+        self._mask_cache = None
         self.reset()
         self.set_gains(kp, ki, kd, bumpless=False)
 
@@ -209,20 +211,22 @@ class Pid:
         dt = float(dt_s)
         if not math.isfinite(dt):
             raise ValueError(f'Pid is called with a non-finite dt ({dt_s})')
-        if _is_zero(dt):
+        if abs(dt) <= _EPS:
             return _out(self.cmd)  # control_toolbox: dt = 0 updates nothing
         if dt < 0.0:
             raise ValueError(f'Pid is called with a negative dt ({dt_s})')
 
         e = _arr(error)
         ok = np.isfinite(e)
+        y = None if measurement is None else _arr(measurement)
+        y_checked = False                   # y's finiteness is part of ok
         if error_dot is not None:
             d_raw = _arr(error_dot)
         elif self.derivative_on == 'measurement':
-            if measurement is None:
+            if y is None:
                 raise ValueError("derivative_on='measurement' needs the measurement")
-            y = _arr(measurement)
             ok = ok & np.isfinite(y)
+            y_checked = True
             d_raw = -(y - self.meas_last) / dt
         else:
             d_raw = (e - self.p_error_last) / dt
@@ -230,49 +234,94 @@ class Pid:
         shape = np.broadcast(e, d_raw, self.kp, self.ki, self.kd, self.i_term, self.cmd).shape
         if np.shape(ok) != shape:
             ok = ok & np.ones(shape, dtype=bool)
-        e_s = np.where(ok, e, 0.0)          # sanitised, so no NaN leaks into the state
-        d_raw = np.where(ok, d_raw, 0.0)
-
-        tf = self.derivative_filter_tc_s
-        alpha = dt / (tf + dt)
-        d_f = np.where(ok, self.d_error + alpha * (d_raw - self.d_error), self.d_error)
+        # every element finite and every state array already of the result shape (the
+        # batch case after the first call): the masks below would select everything,
+        # so they are skipped; the arithmetic is the same either way
+        every = (bool(ok.all()) and e.shape == shape and (y is None or y.shape == shape)
+                 and self.p_error.shape == shape and self.p_error_last.shape == shape
+                 and self.d_error.shape == shape and self.meas_last.shape == shape)
+        alpha = self._filter_alpha(dt)
+        if every:
+            e_s = e.copy()                  # a copy: the caller's array is not state
+            d_f = self.d_error + alpha * (d_raw - self.d_error)
+        else:
+            e_s = np.where(ok, e, 0.0)      # sanitised, so no NaN leaks into the state
+            d_raw = np.where(ok, d_raw, 0.0)
+            d_f = np.where(ok, self.d_error + alpha * (d_raw - self.d_error), self.d_error)
 
         p_term = self.kp * e_s
         d_term = self.kd * d_f
         cmd_unsat = p_term + self.i_term + d_term
         lo = self.u_min if u_min is None else _arr(u_min)
         hi = self.u_max if u_max is None else _arr(u_max)
-        cmd = np.clip(cmd_unsat, lo, hi)
+        cmd = np.minimum(np.maximum(cmd_unsat, lo), hi)        # np.clip, without its wrapper
 
-        integrate = ok & ~_is_zero(e_s, self.error_deadband)
+        integrate = ~_is_zero(e_s, self.error_deadband)
+        if not every:
+            integrate = ok & integrate
         if self.antiwindup == 'back_calculation':
-            with np.errstate(divide='ignore', invalid='ignore'):
+            ki_nonzero, trk_regular = self._gain_masks()
+            if trk_regular:                 # finite t_t > 0: the division cannot warn
                 di = dt * (self.ki * e_s + (cmd - cmd_unsat) / self.tracking_time_constant_s)
-            integrate = integrate & ~_is_zero(self.ki)
+            else:
+                with np.errstate(divide='ignore', invalid='ignore'):
+                    di = dt * (self.ki * e_s + (cmd - cmd_unsat) / self.tracking_time_constant_s)
+            integrate = integrate & ki_nonzero
         elif self.antiwindup == 'conditional_integration':
             di = dt * self.ki * e_s
             saturated = ~_is_zero(cmd_unsat - cmd)
             integrate = integrate & ~(saturated & (e_s * cmd_unsat > 0))
         else:
             di = dt * self.ki * e_s
-        i_term = np.where(integrate, self.i_term + np.where(integrate, di, 0.0), self.i_term)
-        i_term = np.clip(i_term, self.i_min, self.i_max)
+        if integrate.all() and integrate.shape == shape:
+            i_term = self.i_term + di
+        else:
+            i_term = np.where(integrate, self.i_term + np.where(integrate, di, 0.0), self.i_term)
+        i_term = np.minimum(np.maximum(i_term, self.i_min), self.i_max)
 
         # commit: elements with a non-finite input keep their state, command NaN
-        self.i_term = np.where(ok, i_term, self.i_term)
         self.d_error = d_f
-        self.p_error = np.where(ok, e_s, self.p_error)
-        self.p_error_last = np.where(ok, e_s, self.p_error_last)
-        if measurement is not None:
-            y = _arr(measurement)
-            self.meas_last = np.where(ok & np.isfinite(y), y, self.meas_last)
-        self.p_term = np.where(ok, p_term, np.nan)
-        self.d_term = np.where(ok, d_term, np.nan)
-        self.cmd_unsat = np.where(ok, cmd_unsat, np.nan)
-        self.cmd = np.where(ok, cmd, np.nan)
+        if every:
+            self.i_term = i_term
+            self.p_error = e_s
+            self.p_error_last = e_s
+            if y is not None:
+                self.meas_last = y.copy() if y_checked else np.where(ok & np.isfinite(y), y, self.meas_last)
+            self.p_term = p_term
+            self.d_term = d_term
+            self.cmd_unsat = cmd_unsat
+            self.cmd = cmd
+        else:
+            self.i_term = np.where(ok, i_term, self.i_term)
+            self.p_error = np.where(ok, e_s, self.p_error)
+            self.p_error_last = np.where(ok, e_s, self.p_error_last)
+            if y is not None:
+                self.meas_last = np.where(ok & np.isfinite(y), y, self.meas_last)
+            self.p_term = np.where(ok, p_term, np.nan)
+            self.d_term = np.where(ok, d_term, np.nan)
+            self.cmd_unsat = np.where(ok, cmd_unsat, np.nan)
+            self.cmd = np.where(ok, cmd, np.nan)
         self.finite = ok
         self._started = True
         return _out(self.cmd)
+
+    def _filter_alpha(self, dt: float):
+        """dt / (t_f + dt) of the derivative filter, cached for the last dt."""
+        c = self._alpha_cache
+        if c is None or c[0] != dt or c[1] is not self.derivative_filter_tc_s:
+            tf = self.derivative_filter_tc_s
+            c = self._alpha_cache = (dt, tf, np.asarray(dt / (tf + dt)))
+        return c[2]
+
+    def _gain_masks(self):
+        """(ki != 0, every t_t finite and > 0), cached while ki and t_t are the same objects
+        (set_gains replaces them, it never writes into them)."""
+        c = self._mask_cache
+        ki, trk = self.ki, self.tracking_time_constant_s
+        if c is None or c[0] is not ki or c[1] is not trk:
+            t = np.asarray(trk)
+            c = self._mask_cache = (ki, trk, ~_is_zero(ki), bool(np.all(np.isfinite(t) & (t > 0))))
+        return c[2], c[3]
 
     __call__ = compute
 

@@ -47,7 +47,9 @@ class SetpointRamp:
     def step(self, dt_s: float) -> np.ndarray:
         dt = float(dt_s)
         max_change = self.ramp_mps2 * dt
-        self.limited = self.limited + np.clip(self.target_mps - self.limited, -max_change, max_change)
+        # rate limit: clip(target - limited, -max_change, max_change) (np.clip without its wrapper)
+        self.limited = self.limited + np.minimum(np.maximum(self.target_mps - self.limited, -max_change),
+                                                 max_change)
         if self.filter_tc_s > 0.0:
             self.value = self.value + dt / (self.filter_tc_s + dt) * (self.limited - self.value)
         else:
