@@ -43,6 +43,7 @@ controller:
     load_pressure_max_pa: 35000000.0
     supply_pressure_max_pa: 35000000.0
     diagnostics_period_s: 1.0
+    realtime_priority: 50          # SCHED_FIFO of the process (hcs_common.realtime); 0 = time-shared
 
 # Default gains (kp 0.1, ki 10, kd 0.05 at 20 m rope, kd scheduled ~ rope length,
 # derivative filter 0.04 s, on the measurement): chosen on the plant core by batch sweeps

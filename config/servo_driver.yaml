@@ -11,6 +11,7 @@ servo_driver:
     recv_timeout_s: 0.1       # receive thread wake-up on a silent bus (shutdown checks only)
     reconnect_backoff_s: 0.2  # first retry delay after a bus error, doubling to 5 s
     diagnostics_period_s: 1.0
+    realtime_priority: 50       # SCHED_FIFO of the process: on the loop's path (0 = time-shared)
     # no /hcs/servo/command for 10 control periods at 200 Hz -> spool 0, brake engaged
     watchdog_timeout_s: 0.05
     watchdog_resend_period_s: 0.01  # safe frames at 100 Hz while tripped

@@ -157,7 +157,9 @@ class CanServer(ManagedProcess):
     def __init__(self, env: dict, log_path: Path, port: int | None = None):
         self.port = port or free_port()
         # bound to loopback only (-H 127.0.0.1); test_locality checks the listening socket
-        argv = [sys.executable, '-m', 'can_remote', '-H', '127.0.0.1', '-p', str(self.port),  # host 127.0.0.1
+        # python-can-remote's server via hcs_common.can_server (GIL switch interval and
+        # real-time priority of the control path first), bound to loopback only
+        argv = [sys.executable, '-m', 'hcs_common.can_server', '-H', '127.0.0.1', '-p', str(self.port),
                 '-i', 'virtual', '-c', f'hcs{self.port}']
         super().__init__('can_remote', argv, env, log_path)  # host 127.0.0.1
         wait_for(self._accepting, 15.0, what=f'CAN server on 127.0.0.1:{self.port}')

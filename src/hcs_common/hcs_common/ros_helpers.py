@@ -167,6 +167,23 @@ class DiagnosticsPublisher:
         self._pub.publish(arr)
 
 
+def apply_realtime(nodes) -> str | None:
+    """Nodes on the control path carry `realtime_priority` (a declared parameter): the
+    process (all its threads, DDS and CAN receive included) gets the highest of them as
+    SCHED_FIFO priority (hcs_common.realtime). Each such node gets `realtime_status` for
+    its /diagnostics. Nodes without it (tuner, recorder, plant) stay time-shared."""
+    from hcs_common.realtime import apply_to_process
+    rt = [n for n in nodes if getattr(n, 'realtime_priority', None) is not None]
+    if not rt:
+        return None
+    status = apply_to_process(max(int(n.realtime_priority) for n in rt))
+    for n in rt:
+        n.realtime_status = status
+    log = rt[0].get_logger()
+    (log.warning if status.startswith('denied') else log.info)(f'scheduling: {status}')
+    return status
+
+
 def run_nodes(factories: list[Callable[[], object]], args=None, executor_cls=SingleThreadedExecutor) -> int:
     """rclpy.init, build the nodes, spin them on one executor, shut down cleanly.
 
@@ -182,6 +199,7 @@ def run_nodes(factories: list[Callable[[], object]], args=None, executor_cls=Sin
         except (ParameterConfigError, ValueError, FileNotFoundError) as exc:
             print(f'[hcs] configuration error: {exc}', file=sys.stderr, flush=True)
             return 2
+        apply_realtime(nodes)
         executor = executor_cls()
         for n in nodes:
             executor.add_node(n)

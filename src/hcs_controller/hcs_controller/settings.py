@@ -100,6 +100,8 @@ SETTINGS: tuple[Setting, ...] = (
     Setting('load_pressure_max_pa', 'double', 'FAULT above this |load pressure| [Pa]', 0.0, 1e9, scope='node'),
     Setting('supply_pressure_max_pa', 'double', 'FAULT above this supply pressure [Pa]', 0.0, 1e9, scope='node'),
     Setting('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0, scope='node'),
+    Setting('realtime_priority', 'int', 'SCHED_FIFO priority of the process (hcs_common.realtime); '
+            '0 = time-shared', 0, 99, scope='node'),
 )
 
 BY_NAME = {s.name: s for s in SETTINGS}

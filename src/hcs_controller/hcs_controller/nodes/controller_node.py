@@ -104,6 +104,8 @@ class ControllerNode(Node):
         self.monitor = SafetyMonitor(Limits.from_settings(p), mru_to, sensor_to)
         self.machine = ModeMachine()
         self.trigger = p['trigger']
+        self.realtime_priority = p['realtime_priority']
+        self.realtime_status = 'not applied'
 
         self.gains_revision = 0
         self.gain_updates_rejected = 0
@@ -391,6 +393,7 @@ class ControllerNode(Node):
             'mru_samples_rejected': self.monitor.rejected['mru'],
             'winch_samples_rejected': self.monitor.rejected['winch'],
             'non_finite_outputs_replaced': self.sanitised,
+            'scheduling': self.realtime_status,
         }
         msg = f'{mode.name}' + (f': {values["faults"]}' if flags else '')
         return [diag_status('controller', level, msg, values, hardware_id='hcs_controller')]

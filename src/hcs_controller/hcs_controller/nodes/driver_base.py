@@ -50,6 +50,9 @@ BUS_PARAMS = [
               min=0.01, max=5.0, read_only=True),
     ParamSpec('diagnostics_period_s', 'double', '/diagnostics publish period', min=0.05,
               max=60.0, read_only=True),
+    ParamSpec('realtime_priority', 'int',
+              'SCHED_FIFO priority of the process (hcs_common.realtime); 0 = time-shared',
+              min=0, max=99, read_only=True),
 ]
 
 # Reliable publishers match reliable and best-effort subscribers alike.
@@ -103,6 +106,8 @@ class CanDriverNode(Node):
         self._was_connected = self.bus.connected
         self._last_rejected = 0
         self.diagnostics = DiagnosticsPublisher(self, self._collect, p['diagnostics_period_s'])
+        self.realtime_priority = p['realtime_priority']
+        self.realtime_status = 'not applied'
         self._rx_thread = threading.Thread(target=self._rx_loop, name=f'{name}-can-rx',
                                            daemon=True)
 
@@ -162,7 +167,8 @@ class CanDriverNode(Node):
 
     def _collect(self):
         values = {'interface': self.params['can_interface'], 'channel': self.params['can_channel'],
-                  'acceptance_filter': self.params['can_acceptance_filter']}
+                  'acceptance_filter': self.params['can_acceptance_filter'],
+                  'scheduling': self.realtime_status}
         values.update(self.bus.counters())
         values['last_bus_error'] = self.bus.last_error
         values.update(self.receiver.stats())

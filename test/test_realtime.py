@@ -1,0 +1,58 @@
+"""The control path runs SCHED_FIFO at the configured priority (every thread), the
+other nodes stay time-shared, and a refused or invalid priority is reported, not fatal."""
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from hcs_common import realtime
+from hcs_common.graph import Graph, wait_for
+
+pytestmark = pytest.mark.graph
+rclpy = pytest.importorskip('rclpy')
+
+
+def thread_policies(pid: int) -> set[tuple[str, int]]:
+    out = set()
+    for tid in os.listdir(f'/proc/{pid}/task'):
+        try:
+            out.add(realtime.policy_of(int(tid)))
+        except ProcessLookupError:
+            pass
+    return out
+
+
+def test_control_path_is_sched_fifo(tmp_path):
+    with Graph(tmp_path) as g:
+        can = g.start_can()
+        wait_for(lambda: thread_policies(can.pid) == {('SCHED_FIFO', 50)}, 10.0, what='CAN server FIFO')
+        drv = g.start('hcs_controller', 'winch_sensor_driver', 'winch_sensor_driver.yaml', can=True)
+        ctl = g.start('hcs_controller', 'controller', 'controller.yaml')
+        low = g.start('hcs_controller', 'servo_driver', 'servo_driver.yaml', {'realtime_priority': 0},
+                      can=True)
+        for proc in (drv, ctl):
+            # all threads (DDS, CAN receive, executor); the log says so too
+            wait_for(lambda: 'scheduling: SCHED_FIFO 50' in proc.log_text(), 30.0,
+                     what=f'{proc.name} scheduling')
+            pols = thread_policies(proc.pid)
+            assert pols == {('SCHED_FIFO', 50)}, (proc.name, pols)
+        wait_for(lambda: 'scheduling: SCHED_OTHER' in low.log_text(), 30.0, what='servo_driver scheduling')
+        assert thread_policies(low.pid) == {('SCHED_OTHER', 0)}
+
+
+def test_priority_is_validated():
+    with pytest.raises(ValueError, match='0..99'):
+        realtime.check_priority(100)
+    with pytest.raises(ValueError, match='integer'):
+        realtime.check_priority(1.5)
+
+
+def test_out_of_range_priority_is_a_start_error(tmp_path):
+    with Graph(tmp_path) as g:
+        g.start_can()
+        p = g.start('hcs_controller', 'winch_sensor_driver', 'winch_sensor_driver.yaml',
+                    {'realtime_priority': 120}, can=True)
+        wait_for(lambda: not p.alive(), 30.0, what='driver exit')
+        assert p.proc.poll() == 2, p.log_text()
+        assert 'realtime_priority' in p.log_text()
