@@ -179,6 +179,9 @@ def test_sensor_silent_holds(rig):
 
 def test_non_finite_measurement_faults(rig):
     """A NaN cannot be encoded in a frame (by design), so it enters on the ROS side."""
+    if rig.topology == 'single_process':
+        pytest.skip('single_process: the drivers hand samples to the controller by direct '
+                    'calls, there is no ROS-side input (the same controller code: [separate])')
     rig.compensate()
     t0 = time.monotonic()
     # the controller keeps only the newest sample (depth 1), and the real driver keeps
@@ -233,15 +236,16 @@ def test_garbage_frames_between_valid_ones_change_nothing(rig):
     rig.compensate()
     from hcs_controller.drivers.winch import FRAMES as WINCH_FRAMES
     winch_ids = {CODEC.frame_id(n) for n in WINCH_FRAMES}
-    known = {CODEC.frame_id(n) for n in CODEC.frame_names}
     # 500 garbage frames over ~5 s (100 Hz, beside ~650 valid frames/s). On a real
     # bus, arbitration lets the low sensor IDs through a flood; the remote bus has no
     # priorities and its server relays every frame to every client in Python, so the
     # test paces the garbage instead of bursting it
     garbage = _garbage(random.Random(11), 500)
-    # winch_sensor_driver rejects what is not another node's well-formed ID (those it ignores)
-    expect = sum(1 for m in garbage if m.is_extended_id or m.arbitration_id not in known
-                 or m.arbitration_id in winch_ids)
+    # winch_sensor_driver opens the bus with acceptance filters for its own frames
+    # (config/winch_sensor_driver.yaml): the server forwards it only those, and it
+    # rejects every malformed one (unknown and extended IDs: test_faults_drivers)
+    expect = sum(1 for m in garbage if not m.is_extended_id and m.arbitration_id in winch_ids)
+    assert expect > 0
     before = rig.probe.diag_int('winch_sensor_driver: CAN', 'rejected_total', 0)
     t0 = time.monotonic()
     for msg in garbage:

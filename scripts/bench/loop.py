@@ -66,6 +66,8 @@ TARGETS = {'200': {'separate_p99_ms': 2.0, 'single_process_p99_ms': 1.0, 'missed
 
 ECHO = r'''
 import sys, can
+from hcs_common.realtime import apply_to_process
+apply_to_process(int(sys.argv[2]))
 bus = can.Bus(interface='remote', channel=sys.argv[1],
               can_filters=[{'can_id': 0x7F0, 'can_mask': 0x7FF, 'extended': False}])
 while True:
@@ -89,6 +91,13 @@ def mru_rate(rate_hz: float) -> float:
 # frame; the watchdog paths are covered by test/test_faults_controller.py. Missed
 # periods are counted by the controller whatever the watchdog setting.
 WATCHDOG_S = 0.1
+
+
+# This process plays the devices (hardware: they send on time whatever the host does)
+# and timestamps both ends; it runs SCHED_FIFO at the control path's priority so the
+# harness's own scheduling delays are not counted as loop latency. The echo client of
+# the baseline runs at the same priority, so the baseline is measured the same way.
+HARNESS_PRIORITY = 50
 
 
 def controller_params(rate_hz: float) -> dict:
@@ -200,7 +209,7 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
         t1 = time.monotonic()
         missed1, td1 = fresh_diag(t1)
         # --- baseline: raw round trip on the same bus, graph and device traffic still on
-        echo = g.start_python('can_echo', ['-c', ECHO, url])
+        echo = g.start_python('can_echo', ['-c', ECHO, url, str(HARNESS_PRIORITY)])
         rtt_bus = can.Bus(interface='remote', channel=url,
                           can_filters=[{'can_id': ECHO_ID_BACK, 'can_mask': 0x7FF, 'extended': False}])
 
@@ -293,6 +302,8 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
 
 def main(argv=None) -> int:
     sys.setswitchinterval(0.0002)  # this process times frames from several threads
+    from hcs_common.realtime import apply_to_process
+    harness_sched = apply_to_process(HARNESS_PRIORITY)
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--duration', type=float, default=60.0, help='measured window per case [s]')
     ap.add_argument('--rates', type=float, nargs='+', default=[200.0, 500.0])
@@ -323,6 +334,8 @@ def main(argv=None) -> int:
                 'leaving the bus (python-can-remote on 127.0.0.1); both ends timed in one process',
         'duration_s': a.duration, 'rtt_duration_s': rtt_s,
         'controller_for_pairing': controller_params(0.0) | {'loop_rate_hz': 'per case'},
+        'scheduling': {'harness': harness_sched, 'graph': 'realtime_priority of config/*.yaml, '
+                       'CAN server: config/can_server.yaml'},
         'machine': {'cpus': os.cpu_count(), 'loadavg_after': [round(x, 2) for x in load],
                     'python': platform.python_version(), 'note': 'shared by other agents'},
         'targets': TARGETS,

@@ -32,7 +32,9 @@ compose it with the drivers; all its callbacks share one mutually exclusive grou
 """
 from __future__ import annotations
 
+import functools
 import math
+import threading
 import time
 
 import numpy as np
@@ -81,6 +83,16 @@ def _finite(x: float) -> float:
     return x if math.isfinite(x) else 0.0
 
 
+def _serialised(method):
+    """Entry points of the loop hold the node's lock: in single_process the drivers call
+    the input handlers from their CAN receive threads, beside the executor's callbacks."""
+    @functools.wraps(method)
+    def locked(self, *args, **kwargs):
+        with self._lock:
+            return method(self, *args, **kwargs)
+    return locked
+
+
 class ControllerNode(Node):
     def __init__(self, node_name: str = S.NODE_NAME, *, params_file=None, **node_kwargs):
         if params_file is not None:
@@ -121,15 +133,18 @@ class ControllerNode(Node):
         self.last_output = 0.0
         self.last_transition = 'start'
 
+        self._lock = threading.RLock()
         group = MutuallyExclusiveCallbackGroup()
         self.cmd_pub = self.create_publisher(ServoCommand, '/hcs/servo/command', RELIABLE_QOS)
         self.status_pub = self.create_publisher(ControllerStatus, '/hcs/controller/status', RELIABLE_QOS)
-        self.create_subscription(MruMotion, '/hcs/mru/motion', self._on_mru, SENSOR_QOS,
-                                 callback_group=group)
-        self.create_subscription(WinchState, '/hcs/winch/state', self._on_winch, SENSOR_QOS,
-                                 callback_group=group)
-        self.create_subscription(EStop, '/hcs/safety/estop', self._on_estop, RELIABLE_QOS,
-                                 callback_group=group)
+        self.input_subs = [
+            self.create_subscription(MruMotion, '/hcs/mru/motion', self._on_mru, SENSOR_QOS,
+                                     callback_group=group),
+            self.create_subscription(WinchState, '/hcs/winch/state', self._on_winch, SENSOR_QOS,
+                                     callback_group=group),
+            self.create_subscription(EStop, '/hcs/safety/estop', self._on_estop, RELIABLE_QOS,
+                                     callback_group=group)]
+        self.inputs_in_process = False
         self.create_service(SetMode, '/hcs/controller/set_mode', self._on_set_mode,
                             callback_group=group)
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -151,10 +166,22 @@ class ControllerNode(Node):
         return time.monotonic()
 
     # ------------------------------------------------------------------ inputs
+    def take_inputs_in_process(self):
+        """single_process: the drivers hand MruMotion, WinchState and EStop to
+        on_mru/on_winch/on_estop by direct calls (no DDS hop); the topic subscriptions
+        go, so no sample is handled twice. The messages are still published."""
+        for sub in self.input_subs:
+            self.destroy_subscription(sub)
+        self.input_subs = []
+        self.inputs_in_process = True
+        return self._on_mru, self._on_winch, self._on_estop
+
+    @_serialised
     def _on_mru(self, msg: MruMotion) -> None:
         sample = {f: getattr(msg, f) for f in _MRU_FIELDS}
         self.monitor.on_mru(sample, self.now_s())
 
+    @_serialised
     def _on_winch(self, msg: WinchState) -> None:
         sample = {f: getattr(msg, f) for f in _WINCH_FIELDS}
         now = self.now_s()
@@ -162,11 +189,13 @@ class ControllerNode(Node):
         if self.trigger == 'measurement':
             self._step(now)
 
+    @_serialised
     def _on_estop(self, msg: EStop) -> None:
         self.monitor.on_estop(msg.active)
         if msg.active:
             self._step(self.now_s())  # cut the output now, not at the next tick
 
+    @_serialised
     def _on_timer(self) -> None:
         now = self.now_s()
         last_tick, self.last_tick_s = self.last_tick_s, now
@@ -282,6 +311,7 @@ class ControllerNode(Node):
         self.diag.publish_now()
 
     # ------------------------------------------------------------------ service
+    @_serialised
     def _on_set_mode(self, request, response):
         now = self.now_s()
         self._evaluate(now)
@@ -337,6 +367,7 @@ class ControllerNode(Node):
             return SetParametersResult(successful=False, reason=f'gains rejected: {exc}')
         return SetParametersResult(successful=True)
 
+    @_serialised
     def _apply_parameters(self, params) -> None:
         names = {prm.name: prm.value for prm in params if prm.name in S.BY_NAME}
         for k, v in names.items():
@@ -394,6 +425,7 @@ class ControllerNode(Node):
             'winch_samples_rejected': self.monitor.rejected['winch'],
             'non_finite_outputs_replaced': self.sanitised,
             'scheduling': self.realtime_status,
+            'inputs_in_process': self.inputs_in_process,
         }
         msg = f'{mode.name}' + (f': {values["faults"]}' if flags else '')
         return [diag_status('controller', level, msg, values, hardware_id='hcs_controller')]

@@ -6,7 +6,9 @@ mru_driver, winch_sensor_driver, servo_driver), which this executable loads firs
 config/single_process.yaml (or any --params-file / -p given on the command line)
 comes after them and overrides. With the servo driver's `in_process_commands`
 (true in single_process.yaml) the controller's commands reach the servo driver by a
-direct call (still published on /hcs/servo/command). Executor: SingleThreadedExecutor (rclpy's
+direct call (still published on /hcs/servo/command), and the drivers' MruMotion,
+WinchState and EStop reach the controller the same way (still published), so one
+sensor frame becomes a servo frame inside one CAN receive thread. Executor: SingleThreadedExecutor (rclpy's
 experimental EventsExecutor was tried: the controller's steady-clock timer did not
 fire under it and SIGINT did not end the spin, Jazzy rclpy 7.1.5).
 """
@@ -52,10 +54,11 @@ def with_node_yamls(argv: list[str]) -> list[str]:
     return argv + ['--ros-args'] + files
 
 
-class _CommandTee:
-    """Stands in for the controller's ServoCommand publisher: hands each command to
-    the servo driver in this process first (the CAN frame leaves without a DDS hop or
-    a second executor wake-up), then publishes it as before."""
+class _Tee:
+    """Stands in for a publisher: hands each message to the consumer in this process
+    first (controller -> servo driver: the CAN frame leaves without a DDS hop or an
+    executor wake-up; driver -> controller: the step runs in the CAN receive thread
+    right after decoding), then publishes it as before for everyone else."""
 
     def __init__(self, publisher, direct):
         self._publisher = publisher
@@ -80,9 +83,18 @@ def wire_in_process(nodes) -> bool:
     if pub is None or not hasattr(pub, 'publish'):
         servo.get_logger().warning('controller has no cmd_pub: servo commands via the topic')
         return False
-    ctrl.cmd_pub = _CommandTee(pub, servo.on_command)
+    ctrl.cmd_pub = _Tee(pub, servo.on_command)
     servo.take_commands_in_process()
     servo.get_logger().info('servo commands from the controller in this process (direct call)')
+    mru = next((n for n in nodes if isinstance(n, MruDriver)), None)
+    winch = next((n for n in nodes if isinstance(n, WinchSensorDriver)), None)
+    if mru is not None and winch is not None and hasattr(ctrl, 'take_inputs_in_process'):
+        on_mru, on_winch, on_estop = ctrl.take_inputs_in_process()
+        mru.pub = _Tee(mru.pub, on_mru)
+        winch.pub = _Tee(winch.pub, on_winch)
+        winch.estop_pub = _Tee(winch.estop_pub, on_estop)
+        ctrl.get_logger().info('MRU, winch and E-stop samples from the drivers in this process '
+                               '(direct calls from their CAN receive threads)')
     return True
 
 
