@@ -5,7 +5,8 @@ Per control period, for N independent loops at once (arrays of shape (N,)):
   r       = ramp(setpoint_mps)                      setpoint.py: rate limit + corner rounding
   y       = relative_velocity_mps                   payload_vz - target_deck_vz (sensor)
   e       = r - y                                   CONTRACTS.md: positive process gain
-  u_ff    = -gain * vz_tip / K                      feedforward.py (eq. 4-5, MRU rates)
+  u_ff    = -gain * v / K                           feedforward.py: v = vz_tip (eq. 4-5, MRU
+                                                    rates) or vz_tip - vz_deck (range sensor)
   [lo,hi] = [-L, L] intersected with [u_prev - s, u_prev + s]     output and rate limit
   u_pid   = PID_eq15(e, dt) clamped to [lo - u_ff, hi - u_ff]     pid.py
   u       = u_pid + u_ff                            (lies in [lo, hi])
@@ -73,7 +74,8 @@ class HeaveControlLaw:
         self.ramp = SetpointRamp(s['setpoint_mps'], s['setpoint_ramp_mps2'], self.n,
                                  s['setpoint_filter_tc_s'])
         self.ff = Feedforward(s['rope_speed_gain_mps'], s['ff_lever_arm_x_m'], s['ff_lever_arm_y_m'],
-                              s['feedforward_gain'], s['feedforward_filter_tc_s'])
+                              s['feedforward_gain'], s['feedforward_filter_tc_s'],
+                              s['feedforward_source'])
         self.kd_base = np.asarray(s['kd'], dtype=float)
         self.kd_ref_length_m = float(s['kd_rope_length_ref_m'])
         self.feedforward_enabled = bool(s['feedforward_enabled'])
