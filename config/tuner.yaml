@@ -19,17 +19,31 @@ tuner:
     population_size: 30
     generations_per_run: 10          # the paper: <= 10 generations
     seed: 0
-    # real-coded chromosome (kp, ki, kd), section 4.2.1; inside the controller's ranges
+    # real-coded chromosome (kp, ki, kd), section 4.2.1; inside the controller's ranges.
+    # Bounds from the stability analysis of the delayed loop (controller.yaml, "Default gains":
+    # K w0^2/(s^2 + 2 z w0 s + w0^2) with w0 13.3 rad/s at the 20 m kd reference, PID with the
+    # 0.04 s derivative filter, command delay as a Pade(4) approximant): stable only for
+    #   delay 20 ms: kp <= 0.4, kd <= 0.095, ki <= 10;   15 ms: kp <= 0.6, kd <= 0.14, ki <= 15
+    # (the tuner model agrees: with model_delay_s 0.02 no candidate with kp >= 0.4 or kd >= 0.1 is
+    # accepted on paper_case1/2, at any ki). The box is the 15 ms region (margin above the
+    # 20 ms one), so it holds every gain set the model can accept; the stable corner is then
+    # ~3 % of the box instead of ~0.3 % of the earlier kp 0..3, kd 0..0.3. Stability depends
+    # on the plant and the delay, not on the sea state, so the same box serves paper_case1/2
+    # and the JONSWAP seas; kd is the gain at kd_rope_length_ref_m and is scheduled on the
+    # rope length by the law, so the kd bound holds at every rope length. Widen the box if
+    # model_delay_s is lowered (10 ms: kp <= 1.1, kd <= 0.21, ki <= 20; 0: kp 3, kd 0.48).
     kp_min: 0.0
-    kp_max: 3.0
+    kp_max: 0.6
     ki_min: 0.0
     ki_max: 20.0
     kd_min: 0.0
-    kd_max: 0.3
+    kd_max: 0.15
     mutation_max: 0.5                # A of eq. (18)
     mutation_control: 0.25           # delta of eq. (18)
-    mutation_scale: 0.1              # Gaussian step, fraction of each gene's range (0.05 on the camel
-                                     # function; the PID landscape needs more exploration)
+    mutation_scale: 0.2              # Gaussian step, fraction of each gene's range (0.05 on the camel
+                                     # function; the PID landscape needs more exploration: bench ga,
+                                     # seeds 0-4, first accepted candidate by generation 6 with 0.2,
+                                     # by generation 10 with 0.1, same final J)
     selection_quantile: 0.25         # fitness transform f = 1/(1 + (J - J_best)/(Q_q(J) - J_best))
     crossover_rate: 0.8              # traditional GA only
     mutation_rate: 0.05              # traditional GA only
