@@ -261,20 +261,26 @@ class DelayedLaw:
     def __init__(self, law, steps: int):
         self.law = law
         self.steps = int(steps)
-        self._buf = []
+        self._clear()
+
+    def _clear(self):
+        # ring of the last `steps` commands (None = not sent yet: the plant gets 0)
+        self._ring = [None] * max(self.steps, 0)
+        self._slot = 0
 
     def reset(self):
         self.law.reset()
-        self._buf = []
+        self._clear()
 
     def step(self, sensors, dt_s, mode):
         u = np.asarray(self.law.step(sensors, dt_s, mode), float)
         if self.steps <= 0:
             return u
-        self._buf.append(u)
-        if len(self._buf) <= self.steps:
-            return np.zeros_like(u)
-        return self._buf.pop(0)
+        i = self._slot
+        out = self._ring[i]                 # the command of `steps` periods ago
+        self._ring[i] = u
+        self._slot = i + 1 if i + 1 < self.steps else 0
+        return np.zeros_like(u) if out is None else out
 
 
 class PopulationEvaluator:
