@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .plant import TRUTH_KEYS, BatchPlant
+from .plant import TRUTH_KEYS, TRUTH_NEEDS, BatchPlant
 
 _BRAKE_RELEASED = ('COMPENSATING',)
 
@@ -67,15 +67,21 @@ def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
     sub = max(1, int(math.ceil(control_dt_s / plant.max_step_s - 1e-9)))
     plant.precompute_kinematics(steps * control_dt_s, control_dt_s / sub)
     keys = tuple(record)
-    # only the state is recorded per step; the truth fields are computed from it once
-    # at the end (plant.truth_from_states, vectorised over time): the same values
-    # truth() gives, at a fraction of the per-step cost
-    s_P = np.empty((steps, 3, n))
-    s_V = np.empty((steps, 3, n))
-    s_L = np.empty((steps, n))
-    s_u = np.empty((steps, n))
-    s_p = np.empty((steps, n))
-    s_x = np.empty((steps, n))
+    unknown = [k for k in keys if k not in TRUTH_NEEDS]
+    if unknown:
+        raise ValueError(f'record: unknown truth field {unknown[0]!r}; expected some of {TRUTH_KEYS}')
+    # only the state is recorded per step, and only the parts the `record` fields need;
+    # the truth fields are computed from it once at the end (plant.truth_from_states,
+    # vectorised over time): the same values truth() gives, at a fraction of the cost
+    need = {name for k in keys for name in TRUTH_NEEDS[k]}
+    s_P = np.empty((steps, 3, n)) if 'P' in need else None
+    s_V = np.empty((steps, 3, n)) if 'V' in need else None
+    s_L = np.empty((steps, n)) if 'L' in need else None
+    s_u = np.empty((steps, n)) if 'u' in need else None
+    s_p = np.empty((steps, n)) if 'p' in need else None
+    s_x = np.empty((steps, n)) if 'xs' in need else None
+    recorders = [(buf, name) for buf, name in ((s_P, 'P'), (s_V, 'V'), (s_L, 'L'), (s_u, 'u'),
+                                                (s_p, 'p'), (s_x, 'xs')) if buf is not None]
     sp_buf = np.empty((steps, n))
     meas_buf = np.empty((steps, n))
     out_buf = np.empty((steps, n))
@@ -103,17 +109,12 @@ def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
         meas_buf[i] = sens['relative_velocity_mps']
         out_buf[i] = cmd
         plant.step(cmd, control_dt_s)
-        s_P[i] = plant.P
-        s_V[i] = plant.V
-        s_L[i] = plant.L
-        s_u[i] = plant.u
-        s_p[i] = plant.p
-        s_x[i] = plant.xs
+        for buf, name in recorders:
+            buf[i] = getattr(plant, name)
         sp_buf[i] = sp_value if comp else 0.0
         comp_buf[i] = comp
         t[i] = plant.t_s
-    full = plant.truth_from_states(t, s_P, s_V, s_L, s_u, s_p, s_x)
-    truth = {k: full[k] for k in keys}
+    truth = plant.truth_from_states(t, s_P, s_V, s_L, s_u, s_p, s_x, keys=keys)
     comp_nt = np.broadcast_to(comp_buf[None, :], (n, steps)).copy()
     return ClosedLoopResult(t_s=t, truth=truth, setpoint_mps=sp_buf.T.copy(),
                             measurement_mps=meas_buf.T.copy(), output=out_buf.T.copy(),

@@ -121,6 +121,33 @@ def stribeck_mu(v, f_s, f_d, v_s, v_d):
     return -np.sign(v) * mag, -dmag
 
 
+class StribeckFriction:
+    """`stribeck_mu` for fixed scalar f_s, f_d, v_s, v_d, its coefficients precomputed as
+    0-d arrays (numpy combines an array with a 0-d array faster than with a Python
+    float; the arithmetic, and so every result, is the same as stribeck_mu's)."""
+
+    def __init__(self, f_s: float, f_d: float, v_s: float, v_d: float):
+        c = np.asarray
+        self.f_s = c(float(f_s))
+        self.inv_v_s = c(1.0 / v_s)
+        self.v_s = c(float(v_s))
+        self.inv_dv = c(1.0 / (v_d - v_s))
+        self.df = c(f_d - f_s)
+        self.slope_s = c((6.0 / v_s) * f_s)
+        self.slope_d = c((6.0 / (v_d - v_s)) * (f_d - f_s))
+        self.zero, self.one, self.two, self.three = c(0.0), c(1.0), c(2.0), c(3.0)
+
+    def __call__(self, v):
+        """Eq. (11)-(12): (F, dF/dv) as stribeck_mu(v, f_s, f_d, v_s, v_d)."""
+        one, two, three = self.one, self.two, self.three
+        a = np.abs(v)
+        r1 = np.minimum(a * self.inv_v_s, one)
+        r2 = np.minimum(np.maximum((a - self.v_s) * self.inv_dv, self.zero), one)
+        mag = self.f_s * r1 * r1 * (three - two * r1) + self.df * r2 * r2 * (three - two * r2)
+        dmag = self.slope_s * r1 * (one - r1) + self.slope_d * r2 * (one - r2)
+        return -np.sign(v) * mag, -dmag
+
+
 def contact_force(x, xdot, x1, k, n_exp, c_max, d):
     """Eq. (10): impact contact force of ADAMS (penetration x1 - x, step-ramped damping)."""
     pen = np.maximum(x1 - x, 0.0)

@@ -55,7 +55,8 @@ SENSOR_KEYS = ('heave_m', 'heave_rate_mps', 'heave_accel_mps2', 'roll_rad', 'pit
                'yaw_rad', 'roll_rate_radps', 'pitch_rate_radps', 'yaw_rate_radps',
                'relative_velocity_mps', 'relative_distance_m', 'rope_length_m', 'rope_speed_mps',
                'drum_speed_radps', 'load_pressure_pa', 'supply_pressure_pa',
-               'accumulator_pressure_pa', 'spool_position', 'brake_engaged')
+               'accumulator_pressure_pa', 'spool_position', 'brake_engaged',
+               'tip_deck_range_m', 'tip_deck_rate_mps')   # boom-tip range sensor (DECK_RANGE)
 
 
 def derived(params: dict) -> dict:
@@ -151,6 +152,10 @@ class _SensorSnapshot(Mapping):
             v = cp(self._ch(d, name))
         elif key == 'relative_velocity_mps':
             v = self._V[2] - self._ch(1, 'deck_z')
+        elif key == 'tip_deck_range_m':
+            v = cp(self._ch(0, 'tip_z') - self._ch(0, 'deck_z'))
+        elif key == 'tip_deck_rate_mps':
+            v = cp(self._ch(1, 'tip_z') - self._ch(1, 'deck_z'))
         elif key == 'relative_distance_m':
             v = np.maximum(self._P[2] - self._ch(0, 'deck_z'), 0.0)
         elif key == 'rope_length_m':
@@ -173,10 +178,65 @@ class _SensorSnapshot(Mapping):
         return v
 
 
+# the recorded state each truth field is computed from (truth_from_states)
+TRUTH_NEEDS = {
+    'wave_elevation_m': (), 'crane_tip_z_m': (), 'crane_tip_vz_mps': (), 'target_deck_z_m': (),
+    'target_deck_vz_mps': (), 'payload_z_m': ('P',), 'payload_vz_mps': ('V',),
+    'relative_velocity_mps': ('V',), 'rope_length_m': ('L',), 'rope_speed_mps': ('u',),
+    'swing_alpha_rad': ('P',), 'swing_beta_rad': ('P',), 'load_pressure_pa': ('p',),
+    'rope_tension_n': ('P', 'V', 'L', 'u'), 'spool_position': ('xs',),
+    'rope_slack': ('P', 'V', 'L', 'u'), 'sim_time_s': (),
+}
+_ROPE_KEYS = frozenset(('swing_alpha_rad', 'swing_beta_rad', 'rope_tension_n', 'rope_slack'))
+
 _ANGLE_KEYS = {'roll_rad': (0, 'roll'), 'pitch_rad': (0, 'pitch'), 'yaw_rad': (0, 'yaw'),
                'roll_rate_radps': (1, 'roll'), 'pitch_rate_radps': (1, 'pitch'),
                'yaw_rate_radps': (1, 'yaw')}
 _SENSOR_SET = frozenset(SENSOR_KEYS)
+
+
+_sum3 = np.add.reduce        # _sum3(X) of a (3, N) array: X[0] + X[1] + X[2], in that order
+_sum = np.add.reduce
+_ONE, _MINUS_ONE = np.asarray(1.0), np.asarray(-1.0)
+_min = np.minimum.reduce     # ndarray.min / max without the method wrapper
+_max = np.maximum.reduce
+
+
+class _StepCoefficients:
+    """The scalar coefficients of `BatchPlant._substep` for a step h, as 0-d arrays.
+
+    Each is the very product the step used to form from the parameters (same operands,
+    same order, so the same double); a 0-d array operand costs numpy less per
+    operation than a Python float. Rebuilt whenever the parameters change (_setup,
+    set_losses)."""
+
+    def __init__(self, pl, h, zoh):
+        a = 0.5 * h
+        i_m = 1.0 / pl.m_w
+        c_r, c_h = pl.c_r, pl.c_h
+        c = np.asarray
+        self.h, self.a, self.neg_h = c(h), c(a), c(-h)
+        self.zero, self.half, self.one = c(0.0), c(0.5), c(1.0)
+        self.ea, self.eta, self.g = c(pl.ea), c(pl.eta), c(pl.g)
+        self.inv_m, self.a_m = c(1.0 / pl.m), c(a / pl.m)
+        self.hg = c(h * pl.g)
+        self.c_r, self.b_r, self.c_s = c(c_r), c(pl.b_r), c(pl.c_s)
+        self.h_ch, self.a_ch = c(h / c_h), c(a / c_h)
+        self.a_cr, self.a_cr_ch = c(a * c_r), c(a * c_r / c_h)
+        self.hyd_a2 = a * a * c_r * c_r / c_h                      # a^2 c_r^2 / C_h (float)
+        # brake released: drum inverse mass and its products
+        self.i_m, self.h_im, self.a_im = c(i_m), c(h * i_m), c(a * i_m)
+        self.k_im = c(self.hyd_a2 * i_m)
+        self.neg_f_d = c(-pl.f_d)
+        self.friction = (hyd.StribeckFriction(pl.f_s, pl.f_d, pl.v_s, pl.v_d)
+                         if pl.f_s else None)
+        self.p_bv, self.p_lam, self.k_v = c(pl.p_bv), c(pl.p_lam), c(pl.k_v)
+        self.q_pump, self.p_cut, self.inv_band = c(pl.q_pump), c(pl.p_cut), c(1.0 / pl.p_band)
+        self.v0, self.p0 = c(pl.v0), c(pl.p0)
+        ph, gm = zoh.phi, zoh.gam
+        self.phi00, self.phi01, self.phi10, self.phi11 = (c(ph[0, 0]), c(ph[0, 1]),
+                                                          c(ph[1, 0]), c(ph[1, 1]))
+        self.gam0, self.gam1 = c(gm[0]), c(gm[1])
 
 
 class BatchPlant:
@@ -213,6 +273,7 @@ class BatchPlant:
 
     # ------------------------------------------------------------------ setup
     def _setup(self):
+        self._coef = {}
         P = self.params
         d = derived(P)
         self.derived = d
@@ -272,9 +333,16 @@ class BatchPlant:
             z = self._zoh[h] = hyd.ValveZoh(self.valve_fn, self.valve_zeta, h)
         return z
 
+    def _coefficients(self, h):
+        c = self._coef.get(h)
+        if c is None:
+            c = self._coef[h] = _StepCoefficients(self, h, self._valve(h))
+        return c
+
     def set_losses(self, enabled: bool):
         """Switch rope damping, viscous damping, friction and leakage on/off (tests)."""
         self.losses = bool(enabled)
+        self._coef = {}
         if not enabled:
             self.eta = 0.0
             self.b_r = 0.0
@@ -348,9 +416,9 @@ class BatchPlant:
         cmd = np.asarray(spool_command, dtype=float)
         if cmd.shape != (self.n,):
             cmd = np.broadcast_to(cmd, (self.n,))
-        if not np.isfinite(cmd).all():
+        if not math.isfinite(float(_sum(cmd))):                  # a finite sum: all finite
             cmd = np.where(np.isfinite(cmd), cmd, 0.0)        # non-finite -> 0
-        cmd = np.minimum(np.maximum(cmd, -1.0), 1.0)
+        cmd = np.minimum(np.maximum(cmd, _MINUS_ONE), _ONE)
         k = max(1, int(math.ceil(duration_s / self.max_step_s - 1e-9)))
         h = duration_s / k
         zoh = self._valve(h)
@@ -496,7 +564,13 @@ class BatchPlant:
             self._ktab = None
             return False
         t = self.t_s + h * np.arange(1, steps + 1)
-        self._ktab = self.points.evaluate_pv_many(t)
+        tab = self.points.evaluate_pv_many(t)
+        self._ktab = tab
+        # the tip (channels 0..2) at mid-step, (start + end) * 0.5 as _next_kin_mid computes
+        # it, laid out (T, pos|vel, xyz, N|1)
+        prev = np.concatenate([self._kin[None], tab[:-1]])
+        mid = (prev[:, :, :, 0:3] + tab[:, :, :, 0:3]) * 0.5
+        self._mtab = np.ascontiguousarray(mid.transpose(0, 1, 3, 2))
         self._ktab_t = t
         self._ktab_h = h
         self._ktab_i = 0
@@ -512,34 +586,42 @@ class BatchPlant:
             self._ktab = None
         return self.points.evaluate_pv(self.t_s + h)
 
-    def _substep(self, cmd, h, zoh):
-        """One implicit step of every plant, arrays (N,) (see the module docstring)."""
-        a = 0.5 * h
-        m, g = self.m, self.g
-        kin1 = self._next_kin(h)
+    def _next_kin_mid(self, h):
+        """(kinematics at t + h, tip position (3, N|1) and velocity (3, N|1) at t + h/2)."""
+        tab = self._ktab
+        if tab is not None:
+            i = self._ktab_i
+            if h == self._ktab_h and i < len(tab) and abs(self._ktab_t[i] - (self.t_s + h)) < 1e-9:
+                self._ktab_i = i + 1
+                mid = self._mtab[i]
+                return tab[i], mid[0], mid[1]
+            self._ktab = None
+        kin1 = self.points.evaluate_pv(self.t_s + h)
         # tip at t + h/2 (average of the exact end values: 2nd order like the step);
         # the tip is channels 0..2 of the point set
         mid = (self._kin[:, :, 0:3] + kin1[:, :, 0:3]) * 0.5
-        a_mid = mid[0].T
-        va_mid = mid[1].T
+        return kin1, mid[0].T, mid[1].T
+
+    def _substep(self, cmd, h, zoh):
+        """One implicit step of every plant, arrays (N,) (see the module docstring).
+
+        The scalar coefficients come from `_StepCoefficients` (0-d arrays: the same values,
+        numpy combines them with arrays faster than Python floats); `_substep_scalar` is
+        the same step in plain floats (test_batch_truth holds the two together)."""
+        cf = self._coefficients(h)
+        kin1, a_mid, va_mid = self._next_kin_mid(h)
         P, V = self.P, self.V
         D = P - a_mid                                     # (3, N) tip -> payload
-        dx, dy, dz = D
-        d = np.sqrt(dx * dx + dy * dy + dz * dz)
-        e = D * (1.0 / d)
-        ex, ey, ez = e
+        d = np.sqrt(_sum3(D * D))                         # |D|
+        e = D * (cf.one / d)
+        ez = e[2]
         L, u, p = self.L, self.u, self.p
-        vx, vy, vz = V
-        ve = ex * vx + ey * vy + ez * vz                  # e.V
-        if self._shared:
-            vt = va_mid[:, 0]
-            vae = ex * vt[0] + ey * vt[1] + ez * vt[2]
-        else:
-            vae = ex * va_mid[0] + ey * va_mid[1] + ez * va_mid[2]
-        k = self.ea / L
-        c = self.eta * k
+        ve = _sum3(e * V)                                 # e.V
+        vae = _sum3(e * va_mid)                           # e.V_tip
+        k = cf.ea / L
+        c = cf.eta * k
         t_raw = k * (d - L) + c * (ve - vae - u)
-        if (t_raw > 0.0).all():
+        if _min(t_raw) > 0.0:                             # all taut (NaN: not)
             T = t_raw
         else:
             taut = t_raw > 0.0
@@ -547,9 +629,10 @@ class BatchPlant:
             k = np.where(taut, k, 0.0)
             c = np.where(taut, c, 0.0)
         # brake: ideal lock up to its capacity, else slipping with its (dynamic) friction
-        f_s, f_d = self.f_s, self.f_d
-        c_r, c_h = self.c_r, self.c_h
+        c_r = cf.c_r
+        friction = cf.friction
         if self._brake_any:
+            f_s, f_d = self.f_s, self.f_d
             brake = self.brake
             held = np.abs(T - c_r * p) <= self.brake_cap
             locked = brake & held
@@ -557,68 +640,74 @@ class BatchPlant:
             self.brake_slipping = slip
             u = np.where(locked, 0.0, u)
             i_m = np.where(locked, 0.0, 1.0 / self.m_w)
+            h_im, a_im, k_im = cf.h * i_m, cf.a * i_m, cf.hyd_a2 * i_m
             if slip.any():
                 f_s = f_s + np.where(slip, self.brake_cap, 0.0)
                 f_d = f_d + np.where(slip, self.brake_cap, 0.0)
+                friction = None
         else:
-            i_m = 1.0 / self.m_w
+            f_s, f_d = self.f_s, self.f_d
+            i_m, h_im, a_im, k_im = cf.i_m, cf.h_im, cf.a_im, cf.k_im
         # friction eq. (11)-(12) and its slope
         if not (self.f_s or np.any(f_s)):
             ff, dff = 0.0, 0.0
-        elif np.abs(u).min() > self.v_d:
-            ff, dff = -f_d * np.sign(u), 0.0          # eq. (12), sliding branch
+        elif _min(np.abs(u)) > self.v_d:
+            ff, dff = (cf.neg_f_d if friction is not None else -f_d) * np.sign(u), 0.0   # eq. (12), sliding
+        elif friction is not None:
+            ff, dff = friction(u)
         else:
             ff, dff = hyd.stribeck_mu(u, f_s, f_d, self.v_s, self.v_d)
         # servo valve (exact ZOH, hydraulics.ValveZoh) and orifice flow at the mean spool
-        ph, gm = zoh.phi, zoh.gam
-        xs = self.xs
-        xn = ph[0, 0] * xs + ph[0, 1] * self.vs + gm[0] * cmd
-        vn = ph[1, 0] * xs + ph[1, 1] * self.vs + gm[1] * cmd
-        if np.abs(xn).max() > 1.0:
+        xs, vs = self.xs, self.vs
+        xn = cf.phi00 * xs + cf.phi01 * vs + cf.gam0 * cmd
+        vn = cf.phi10 * xs + cf.phi11 * vs + cf.gam1 * cmd
+        if _max(np.abs(xn)) > 1.0:
             hit = np.abs(xn) > 1.0
             xn = np.minimum(np.maximum(xn, -1.0), 1.0)
             vn = np.where(hit, 0.0, vn)
-        xm = (xs + xn) * 0.5
+        xm = (xs + xn) * cf.half
         # orifice law (hydraulics.orifice_flow, inlined)
         ps = self.ps
-        dpv = np.maximum(np.where(xm >= 0.0, ps - p, ps + p - self.p_bv), 0.0)
-        p_lam = self.p_lam
+        dpv = np.maximum(np.where(xm >= cf.zero, ps - p, ps + p - cf.p_bv), cf.zero)
+        p_lam = cf.p_lam
         sq = np.sqrt(np.maximum(dpv, p_lam))
-        kx = self.k_v * xm
+        kx = cf.k_v * xm
         q = kx * dpv / sq
         kc = np.abs(kx) * np.where(dpv < p_lam, 1.0, 0.5) / sq
         # explicit increments h f(t + h/2, y)
-        r_u = (h * i_m) * (T - c_r * p - self.b_r * u + ff)
-        r_p = (h / c_h) * (q + c_r * u - self.c_s * p)
-        r_l = h * u
-        tm = T * (1.0 / m)
-        r_pe = h * ve
-        r_ve = -h * (tm + g * ez)
+        r_u = h_im * (T - c_r * p - cf.b_r * u + ff)
+        r_p = cf.h_ch * (q + c_r * u - cf.c_s * p)
+        r_l = cf.h * u
+        tm = T * cf.inv_m
+        r_pe = cf.h * ve
+        r_ve = cf.neg_h * (tm + cf.g * ez)
         # --- axial subsystem (closed-form solution of (I - a J) D = r)
-        d_p = 1.0 + (a / c_h) * (kc + self.c_s)
-        e_u = 1.0 + a * (self.b_r - dff) * i_m + (a * a * c_r * c_r / c_h) * i_m / d_p
-        r_uu = r_u - (a * c_r) * r_p * i_m / d_p
-        mu = a * (1.0 / m + i_m / e_u)
+        a, one = cf.a, cf.one
+        d_p = one + cf.a_ch * (kc + cf.c_s)
+        e_u = one + a * (cf.b_r - dff) * i_m + k_im / d_p
+        r_uu = r_u - cf.a_cr * r_p * i_m / d_p
+        mu = a * (cf.inv_m + i_m / e_u)
         gk = a * k + c
         r_sig = r_pe - r_l
-        nu = (r_ve - r_uu / e_u - k * r_sig * mu) / (1.0 + gk * mu)
-        f_inc = k * r_sig + gk * nu
-        dve = r_ve - (a / m) * f_inc
-        du = (r_uu + a * i_m * f_inc) / e_u
-        dp = (r_p + (a * c_r / c_h) * du) / d_p
+        k_sig = k * r_sig
+        nu = (r_ve - r_uu / e_u - k_sig * mu) / (one + gk * mu)
+        f_inc = k_sig + gk * nu
+        dve = r_ve - cf.a_m * f_inc
+        du = (r_uu + a_im * f_inc) / e_u
+        dp = (r_p + cf.a_cr_ch * du) / d_p
         dpe = r_pe + a * dve
         # --- transverse subsystem (geometric stiffness T/d)
         q_t = a * tm / d
         # r_V_perp = h*(0,0,-g) - (e.h*(0,0,-g)) e ;  r_P_perp = h V - r_pe e
-        rv = ((h * g) * ez) * e
-        rv[2] -= h * g
-        rp = h * V - r_pe * e
-        dv = (rv - q_t * rp) / (1.0 + a * q_t)
+        rv = (cf.hg * ez) * e
+        rv[2] -= cf.hg
+        rp = cf.h * V - r_pe * e
+        dv = (rv - q_t * rp) / (one + a * q_t)
         self.P = P + rp + a * dv + dpe * e
         self.V = V + dv + dve * e
         L = L + (r_l + a * du)
         u = u + du
-        if L.min() < self.l_min or L.max() > self.l_max:
+        if _min(L) < self.l_min or _max(L) > self.l_max:
             # two-block / drum-capacity end stops: the drum stops there (rope cannot
             # go shorter / longer), only motion away from the stop is allowed
             lo, hi = L < self.l_min, L > self.l_max
@@ -629,10 +718,10 @@ class BatchPlant:
         self.p = p + dp
         self.xs, self.vs = xn, vn
         # supply: accumulator gas volume (explicit), pump compensator
-        qp = self.q_pump * np.minimum(np.maximum((self.p_cut - ps) * (1.0 / self.p_band), 0.0), 1.0)
-        vg = np.minimum(self.vg + h * (np.abs(q) - qp), self.v0)
+        qp = cf.q_pump * np.minimum(np.maximum((cf.p_cut - ps) * cf.inv_band, cf.zero), one)
+        vg = np.minimum(self.vg + cf.h * (np.abs(q) - qp), cf.v0)
         self.vg = vg
-        self.ps = self.p0 * (self.v0 / vg) ** self.n_poly
+        self.ps = cf.p0 * (cf.v0 / vg) ** self.n_poly
         self.t_s += h
         self._kin = kin1
 
@@ -706,49 +795,56 @@ class BatchPlant:
             return {k: snap[k] for k in SENSOR_KEYS}
         return snap
 
-    def truth_from_states(self, t_s, P, V, L, u, p, xs) -> dict:
-        """The truth() fields for recorded states, vectorised over time.
+    def truth_from_states(self, t_s, P, V, L, u, p, xs, keys=TRUTH_KEYS) -> dict:
+        """The truth() fields `keys` for recorded states, vectorised over time.
 
-        t_s (T,); P, V (T, 3, N); L, u, p, xs (T, N). Returns arrays (N, T) equal to
-        what truth() returns at those states (run_closed_loop records only the state
-        and calls this once at the end)."""
+        t_s (T,); P, V (T, 3, N); L, u, p, xs (T, N); a state no key needs may be None
+        (TRUTH_NEEDS). Returns arrays (N, T) equal to what truth() returns at those states
+        (run_closed_loop records only the state and calls this once at the end)."""
+        keys = tuple(keys)
+        unknown = [k for k in keys if k not in TRUTH_NEEDS]
+        if unknown:
+            raise KeyError(unknown[0])
         kin = self.points.evaluate_pv_many(t_s)                    # (T, 2, N|1, C)
         ix = self.points.index
         pos, vel = kin[:, 0], kin[:, 1]                             # (T, N|1, C)
-        n = P.shape[2]
-        tip = np.moveaxis(pos[:, :, 0:3], 2, 1)                     # (T, 3, N|1)
-        vtip = np.moveaxis(vel[:, :, 0:3], 2, 1)
-        D = P - tip
-        dx, dy, dz = D[:, 0], D[:, 1], D[:, 2]
-        d = np.sqrt(dx * dx + dy * dy + dz * dz)
-        W = V - vtip
-        sdot = (dx * W[:, 0] + dy * W[:, 1] + dz * W[:, 2]) / d - u
-        k = self.ea / L
-        tension = np.maximum(k * (d - L) + self.eta * k * sdot, 0.0)
+        n = next(a.shape[-1] for a in (P, V, L, u, p, xs) if a is not None)
 
         def ch(arr, name):
             return np.broadcast_to(arr[:, :, ix[name]], (arr.shape[0], n))
-        deck_vz = ch(vel, 'deck_z')
-        out = {
-            'wave_elevation_m': ch(pos, 'wave'),
-            'crane_tip_z_m': ch(pos, 'tip_z'),
-            'crane_tip_vz_mps': ch(vel, 'tip_z'),
-            'target_deck_z_m': ch(pos, 'deck_z'),
-            'target_deck_vz_mps': deck_vz,
-            'payload_z_m': P[:, 2],
-            'payload_vz_mps': V[:, 2],
-            'relative_velocity_mps': V[:, 2] - deck_vz,
-            'rope_length_m': L,
-            'rope_speed_mps': u,
-            'swing_alpha_rad': np.arccos(np.minimum(np.maximum(dx / d, -1.0), 1.0)),
-            'swing_beta_rad': np.arctan2(-dz, dy),
-            'load_pressure_pa': p,
-            'rope_tension_n': tension,
-            'spool_position': xs,
-            'rope_slack': tension <= self.slack_n,
-            'sim_time_s': np.broadcast_to(np.asarray(t_s, dtype=float)[:, None], (len(t_s), n)),
+        rope = {}
+        if any(k in _ROPE_KEYS for k in keys):
+            tip = np.moveaxis(pos[:, :, 0:3], 2, 1)                 # (T, 3, N|1)
+            D = P - tip
+            dx, dy, dz = D[:, 0], D[:, 1], D[:, 2]
+            d = np.sqrt(dx * dx + dy * dy + dz * dz)
+            rope.update(dx=dx, dy=dy, dz=dz, d=d)
+            if 'rope_tension_n' in keys or 'rope_slack' in keys:
+                vtip = np.moveaxis(vel[:, :, 0:3], 2, 1)
+                W = V - vtip
+                sdot = (dx * W[:, 0] + dy * W[:, 1] + dz * W[:, 2]) / d - u
+                k = self.ea / L
+                rope['tension'] = np.maximum(k * (d - L) + self.eta * k * sdot, 0.0)
+        fields = {
+            'wave_elevation_m': lambda: ch(pos, 'wave'),
+            'crane_tip_z_m': lambda: ch(pos, 'tip_z'),
+            'crane_tip_vz_mps': lambda: ch(vel, 'tip_z'),
+            'target_deck_z_m': lambda: ch(pos, 'deck_z'),
+            'target_deck_vz_mps': lambda: ch(vel, 'deck_z'),
+            'payload_z_m': lambda: P[:, 2],
+            'payload_vz_mps': lambda: V[:, 2],
+            'relative_velocity_mps': lambda: V[:, 2] - ch(vel, 'deck_z'),
+            'rope_length_m': lambda: L,
+            'rope_speed_mps': lambda: u,
+            'swing_alpha_rad': lambda: np.arccos(np.minimum(np.maximum(rope['dx'] / rope['d'], -1.0), 1.0)),
+            'swing_beta_rad': lambda: np.arctan2(-rope['dz'], rope['dy']),
+            'load_pressure_pa': lambda: p,
+            'rope_tension_n': lambda: rope['tension'],
+            'spool_position': lambda: xs,
+            'rope_slack': lambda: rope['tension'] <= self.slack_n,
+            'sim_time_s': lambda: np.broadcast_to(np.asarray(t_s, dtype=float)[:, None], (len(t_s), n)),
         }
-        return {key: np.ascontiguousarray(np.asarray(v).T) for key, v in out.items()}
+        return {key: np.ascontiguousarray(np.asarray(fields[key]()).T) for key in keys}
 
     def mechanical_energy(self) -> np.ndarray:
         """Payload KE + PE + rope strain + drum KE + compressed-oil energy (J), (N,).
