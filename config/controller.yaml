@@ -26,6 +26,8 @@ controller:
     # --- feedforward of the crane tip vertical velocity (MRU heave rate + lever arm x rates)
     feedforward_enabled: false
     feedforward_gain: 1.0
+    feedforward_source: deck_range # boom-tip range rate to the deck (sees both vessels); falls back
+                                   # to the MRU tip velocity wherever the range sensor is not valid
     feedforward_filter_tc_s: 0.0
     ff_lever_arm_x_m: 0.0
     ff_lever_arm_y_m: 0.0

@@ -29,5 +29,7 @@ plant_sim:
     mru_status: 0                  # status bits sent in every MRU frame (0 = OK)
     mru_settling_s: 0.0            # status bit1 (settling) during the first seconds
     relvel_noise_mps: 0.0          # relative-velocity sensor noise (std)
+    deck_range_rate_hz: 200.0      # boom-tip range sensor (DECK_RANGE; 0 = not fitted)
+    deck_range_noise_mps: 0.0      # its range-rate noise (std)
     pressure_noise_pa: 0.0
     fault_inject_nan_at_s: -1.0    # test hook: state made NaN at this sim time (< 0 = off)

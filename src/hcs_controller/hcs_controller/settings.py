@@ -19,6 +19,7 @@ NODE_NAME = 'controller'
 ANTIWINDUP = ('none', 'back_calculation', 'conditional_integration')
 DERIVATIVE_ON = ('error', 'measurement')
 TRIGGERS = ('measurement', 'timer')
+FF_SOURCES = ('mru', 'deck_range')
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,10 @@ SETTINGS: tuple[Setting, ...] = (
     Setting('feedforward_enabled', 'bool', 'add u_ff = -gain * vz_tip / K (feedforward.py)', dynamic=True),
     Setting('feedforward_gain', 'double', 'share of the crane-tip velocity fed forward', 0.0, 2.0,
             dynamic=True),
+    Setting('feedforward_source', 'string',
+            "'mru': crane-tip vz from the MRU rates (eq. 4-5); 'deck_range': tip-to-deck rate from "
+            "the boom-tip range sensor (also sees the target deck), MRU where it is not valid",
+            choices=FF_SOURCES),
     Setting('feedforward_filter_tc_s', 'double', 'low-pass on the feedforward; 0 = none [s]', 0.0, 1.0),
     Setting('ff_lever_arm_x_m', 'double', 'crane tip x from the MRU reference point, vessel frame [m]',
             -300.0, 300.0),

@@ -152,3 +152,27 @@ def test_servo_core_overrides_commands_while_estop_active():
     core.set_estop(False)
     sig, _ = core.command(0.8, 'COMPENSATING', 0.02)
     assert sig['Servo_SpoolCommand'] == 0.8
+
+
+def test_winch_sample_carries_the_deck_range_with_its_own_validity():
+    rx = FrameReceiver(CODEC, ('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE', 'DECK_RANGE'))
+    asm = WinchAssembler(stale_after=3)
+    asm.feed(rx.process(frame('WINCH_ENCODER', {'Enc_RopeLength': 42.0})), 0.0)
+    asm.feed(rx.process(frame('WINCH_PRESSURE', {'Press_Load': 1.2e7, 'Press_Supply': 2.1e7})), 0.0)
+    s = asm.feed(rx.process(frame('WINCH_RELVEL', {'RelVel_Velocity': -0.3})), 0.005)
+    assert s.valid and not s.deck_range_valid              # no range sensor: winch still valid
+    asm.feed(rx.process(frame('DECK_RANGE', {'DeckRange_Range': 55.5, 'DeckRange_Rate': -0.25})), 0.01)
+    s = asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=1)), 0.01)
+    assert s.valid and s.deck_range_valid
+    assert (s.deck_range_m, s.deck_range_rate_mps) == pytest.approx((55.5, -0.25), abs=1e-4)
+    asm.feed(rx.process(frame('DECK_RANGE', {'DeckRange_Rate': 0.1}, counter=1, status=1)), 0.015)
+    s = asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=2)), 0.015)
+    assert s.valid and not s.deck_range_valid               # faulty range sensor
+    asm.feed(rx.process(frame('DECK_RANGE', {'DeckRange_Rate': 0.1}, counter=2)), 0.02)
+    s = asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=3)), 0.02)
+    assert s.deck_range_valid
+    for k in range(4, 9):          # range silent, encoder and pressures fresh: range stale only
+        asm.feed(rx.process(frame('WINCH_ENCODER', {'Enc_RopeLength': 42.0}, counter=k)), 0.02)
+        asm.feed(rx.process(frame('WINCH_PRESSURE', {'Press_Supply': 2.1e7}, counter=k)), 0.02)
+        s = asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=k)), 0.02)
+    assert s.valid and not s.deck_range_valid

@@ -196,3 +196,22 @@ def test_never_nan_never_beyond_limits(samples, ff):
         if u != 0.0:  # only the cut to the safe state 0 may exceed the step
             assert abs(u - prev) <= 0.05 + 1e-12
         prev = u
+
+
+def test_feedforward_from_the_deck_range_sensor_falls_back_to_the_mru():
+    base = {'feedforward_enabled': True, 'kp': 0.0, 'ki': 0.0, 'kd': 0.0, 'rope_speed_gain_mps': 0.5,
+            'max_output_step': 2.0}
+    law = HeaveControlLaw(dict(base, feedforward_source='deck_range'), n=2)
+    s = sensors(np.zeros(2), heave_rate=np.array([0.1, 0.1]))
+    s['tip_deck_rate_mps'] = np.array([0.3, np.nan])   # element 1: range sensor not valid
+    law.step(s, DT, 'ARMED')
+    u = law.step(s, DT, 'COMPENSATING')
+    # tip rising 0.3 m/s away from the deck: pay out at 0.3 / K; element 1 uses the MRU
+    np.testing.assert_allclose(u, [-0.3 / 0.5, -0.1 / 0.5])
+    assert law.ff.fallbacks == 1                      # one element, one compensating step
+    assert not law.nonfinite.any()                    # an absent range sensor is not a fault
+    mru = HeaveControlLaw(dict(base, feedforward_source='mru'), n=2)
+    mru.step(s, DT, 'ARMED')
+    np.testing.assert_allclose(mru.step(s, DT, 'COMPENSATING'), [-0.1 / 0.5, -0.1 / 0.5])
+    with pytest.raises(ConfigError, match='feedforward_source'):
+        HeaveControlLaw({'feedforward_source': 'radar'})

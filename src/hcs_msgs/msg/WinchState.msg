@@ -12,3 +12,9 @@ float64 supply_pressure_pa
 bool valid
 # raw status bits of the sensors; 0 = OK
 uint8 status
+# boom-tip range sensor (optional): vertical range crane tip - target deck and its
+# rate (crane_tip_vz - target_deck_vz; > 0 opening); valid false when absent, stale
+# or faulty (it never makes `valid` false)
+float64 deck_range_m
+float64 deck_range_rate_mps
+bool deck_range_valid

@@ -136,6 +136,37 @@ class WinchSensors(_Periodic):
                                         timestamp=t_s) for n, v in sig.items()]
 
 
+class DeckRangeSensor(_Periodic):
+    """Boom-tip range sensor (laser/radar at the crane tip looking down at the target
+    deck): vertical range tip - deck and its rate vz_tip - vz_deck (DBC DECK_RANGE).
+    Optional equipment: rate_hz 0 = not fitted (no frames)."""
+
+    FRAMES = ('DECK_RANGE',)
+
+    def __init__(self, codec, rate_hz: float = 100.0, rate_noise_mps: float = 0.0,
+                 status: int = 0, seed: int = 3):
+        self.fitted = rate_hz > 0
+        super().__init__(rate_hz if self.fitted else 1.0)
+        self.codec = codec
+        self.rate_noise_mps = float(rate_noise_mps)
+        self.status = int(status) & 0xF
+        self._rng = np.random.default_rng(seed)
+        self._counter = AliveCounter()
+
+    def peek(self, t_s: float) -> bool:
+        return self.fitted and super().peek(t_s)
+
+    def frames(self, t_s: float, s: dict) -> list:
+        if not self.fitted or not self.due(t_s):
+            return []
+        rate = s['tip_deck_rate_mps']
+        if self.rate_noise_mps > 0:
+            rate += float(self._rng.normal(0.0, self.rate_noise_mps))
+        sig = {'DeckRange_Range': max(s['tip_deck_range_m'], 0.0), 'DeckRange_Rate': rate}
+        return [self.codec.make_message('DECK_RANGE', sig, counter=self._counter.next(),
+                                        status=self.status, timestamp=t_s)]
+
+
 class ServoAmplifier(_Periodic):
     """Servo-valve amplifier: SERVO_CMD in, spool command + brake out, SERVO_STATUS."""
 

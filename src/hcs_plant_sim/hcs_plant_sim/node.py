@@ -28,7 +28,7 @@ from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, Param
                                     declare_parameters, diag_status, finite_guard, run_nodes)
 from hcs_msgs.msg import PlantTruth
 
-from .devices import Mru, ServoAmplifier, WinchSensors
+from .devices import DeckRangeSensor, Mru, ServoAmplifier, WinchSensors
 from .params import load_plant_params
 from .plant import TRUTH_KEYS, BatchPlant
 from .scenario import load_scenario
@@ -61,6 +61,9 @@ PARAMS = [
     ParamSpec('mru_status', 'int', 'MRU status bits', min=0, max=15, read_only=True),
     ParamSpec('mru_settling_s', 'double', 'MRU settling bit duration', min=0.0, max=3600.0, read_only=True),
     ParamSpec('relvel_noise_mps', 'double', 'relative velocity noise (std)', min=0.0, max=1.0, read_only=True),
+    ParamSpec('deck_range_rate_hz', 'double', 'boom-tip range sensor (DECK_RANGE) frame rate; 0 = not fitted',
+              min=0.0, max=1000.0, read_only=True),
+    ParamSpec('deck_range_noise_mps', 'double', 'range-rate noise (std)', min=0.0, max=1.0, read_only=True),
     ParamSpec('pressure_noise_pa', 'double', 'load pressure noise (std)', min=0.0, max=1.0e7, read_only=True),
     ParamSpec('fault_inject_nan_at_s', 'double', 'test hook: make the state NaN at this sim time (< 0 = off)',
               min=-1.0, read_only=True),
@@ -83,6 +86,8 @@ class PlantSimNode(Node):
                        p['mru_status'], p['mru_settling_s'], seed=p['seed'] + 101)
         self.winch = WinchSensors(self.codec, p['sensor_rate_hz'], p['relvel_noise_mps'],
                                   p['pressure_noise_pa'], seed=p['seed'] + 202)
+        self.deck_range = DeckRangeSensor(self.codec, p['deck_range_rate_hz'], p['deck_range_noise_mps'],
+                                          seed=p['seed'] + 303)
         self.servo = ServoAmplifier(self.codec, p['servo_timeout_s'], p['servo_status_rate_hz'])
         filters = self.codec.acceptance_filters(('SERVO_CMD',)) if p['can_acceptance_filter'] else None
         self.bus = SupervisedBus(p['can_interface'], p['can_channel'], p['can_bitrate'],
@@ -153,11 +158,14 @@ class PlantSimNode(Node):
 
     def _emit(self, t):
         due_truth = t + 1e-9 >= self._next_truth
-        if not (due_truth or self.mru.peek(t) or self.winch.peek(t) or self.servo.peek(t)):
+        if not (due_truth or self.mru.peek(t) or self.winch.peek(t) or self.servo.peek(t)
+                or self.deck_range.peek(t)):
             return
         sens = self.plant.sensors()
         s = {k: float(v[0]) for k, v in sens.items()}
-        frames = self.mru.frames(t, s) + self.winch.frames(t, s)
+        # the range before the winch frames: WINCH_RELVEL triggers the driver's sample,
+        # which carries the newest DECK_RANGE
+        frames = self.mru.frames(t, s) + self.deck_range.frames(t, s) + self.winch.frames(t, s)
         frames += self.servo.status_frames(t, s['spool_position'], bool(sens['brake_engaged'][0]))
         for f in frames:
             if self.bus.send(f):

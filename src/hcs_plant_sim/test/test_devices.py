@@ -102,3 +102,17 @@ def test_servo_amplifier_accepts_rejects_clamps_and_times_out():
     assert amp.outputs(0.25) == (0.0, True) and amp.watchdog_tripped
     st = CODEC.decode_message(amp.status_frames(0.25, 0.0, True)[0])
     assert st.signals['ServoSt_WatchdogTripped'] == 1 and st.signals['ServoSt_RejectedFrames'] == 4
+
+
+def test_deck_range_sensor_frames_and_not_fitted():
+    from hcs_plant_sim.devices import DeckRangeSensor
+    s = dict(SENS, tip_deck_range_m=61.25, tip_deck_rate_mps=-0.42)
+    dr = DeckRangeSensor(CODEC, rate_hz=100.0)
+    (f,) = dr.frames(0.0, s)
+    d = CODEC.decode_message(f)
+    assert d.name == 'DECK_RANGE'
+    assert abs(d.signals['DeckRange_Range'] - 61.25) < 0.01
+    assert abs(d.signals['DeckRange_Rate'] + 0.42) < 1e-4
+    assert dr.frames(0.005, s) == []                          # next one at 0.01 s
+    off = DeckRangeSensor(CODEC, rate_hz=0.0)
+    assert off.frames(0.0, s) == [] and not off.peek(0.0)

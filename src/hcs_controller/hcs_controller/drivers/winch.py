@@ -7,6 +7,10 @@ only when neither part is stale (missing for more than `stale_after` relvel
 frames; counted in frames for the reason given in mru.py) and all status nibbles
 are 0. `status` is the OR of the three status nibbles (0 = OK), as for the MRU.
 ESTOP frames -> (active, source).
+DECK_RANGE (the boom-tip range sensor, optional): its latest range and rate ride
+along in every sample with their own `deck_range_valid` (received, not stale, status
+0); a missing or faulty range sensor never invalidates the winch sample (the
+controller then feeds forward from the MRU only).
 """
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ from dataclasses import dataclass
 
 from hcs_common.can_codec import Decoded
 
-FRAMES = ('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE', 'ESTOP')
+FRAMES = ('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE', 'DECK_RANGE', 'ESTOP')
 
 
 @dataclass
@@ -28,6 +32,9 @@ class WinchSample:
     valid: bool
     status: int
     stale: tuple
+    deck_range_m: float = 0.0
+    deck_range_rate_mps: float = 0.0
+    deck_range_valid: bool = False
 
 
 @dataclass
@@ -51,7 +58,9 @@ class WinchAssembler:
         self._triggers = 0
         self._enc: tuple[int, Decoded] | None = None
         self._press: tuple[int, Decoded] | None = None
+        self._range: tuple[int, Decoded] | None = None
         self.samples = 0
+        self.range_valid_samples = 0
         self.incomplete_dropped = 0
         self.invalid_samples = 0
         self.stale_samples = 0
@@ -59,7 +68,7 @@ class WinchAssembler:
         self.estops = 0
 
     def reset(self):
-        self._enc = self._press = None
+        self._enc = self._press = self._range = None
 
     def feed(self, dec: Decoded, t_s: float):
         """WinchSample on WINCH_RELVEL, EStopSample on ESTOP, else None."""
@@ -69,6 +78,9 @@ class WinchAssembler:
             return None
         if name == 'WINCH_PRESSURE':
             self._press = (self._triggers, dec)
+            return None
+        if name == 'DECK_RANGE':
+            self._range = (self._triggers, dec)
             return None
         if name == 'ESTOP':
             self.estops += 1
@@ -101,15 +113,24 @@ class WinchAssembler:
             p = self._press[1].signals
             load, supply = p['Press_Load'], p['Press_Supply']
         valid = not stale and status == 0
+        rng = self._range
+        range_m = range_rate = 0.0
+        range_ok = False
+        if rng is not None:
+            range_m = rng[1].signals['DeckRange_Range']
+            range_rate = rng[1].signals['DeckRange_Rate']
+            range_ok = self._triggers - rng[0] <= self.stale_after and rng[1].status == 0
+        self.range_valid_samples += range_ok
         self.samples += 1
         self.invalid_samples += not valid
         self.stale_samples += bool(stale)
         self.status_samples += bool(status)
         return WinchSample(dec.signals['RelVel_Velocity'], drum, length, rope_speed, load, supply,
-                           valid, status & 0xFF, tuple(stale))
+                           valid, status & 0xFF, tuple(stale), range_m, range_rate, range_ok)
 
     def stats(self) -> dict:
         return {'samples': self.samples, 'incomplete_dropped': self.incomplete_dropped,
                 'invalid_samples': self.invalid_samples,
                 'stale_samples': self.stale_samples, 'status_samples': self.status_samples,
+                'deck_range_valid_samples': self.range_valid_samples,
                 'estop_frames': self.estops}

@@ -69,7 +69,8 @@ def _scalar(x) -> float:
 
 
 _WINCH_FIELDS = ('drum_speed_radps', 'rope_length_m', 'rope_speed_mps', 'relative_velocity_mps',
-                 'load_pressure_pa', 'supply_pressure_pa', 'valid', 'status')
+                 'load_pressure_pa', 'supply_pressure_pa', 'valid', 'status',
+                 'deck_range_m', 'deck_range_rate_mps', 'deck_range_valid')
 _MRU_FIELDS = ('heave_m', 'heave_rate_mps', 'heave_accel_mps2', 'roll_rad', 'pitch_rad',
                'roll_rate_radps', 'pitch_rate_radps', 'valid', 'status')
 
@@ -225,6 +226,10 @@ class ControllerNode(Node):
         s['rope_length_m'] = w.get('rope_length_m', math.nan)
         for k in ('heave_rate_mps', 'roll_rate_radps', 'pitch_rate_radps'):
             s[k] = m.get(k, math.nan)
+        # the range sensor is optional: NaN when absent/stale/faulty, the law then feeds
+        # forward from the MRU (feedforward.py), never a fault
+        s['tip_deck_rate_mps'] = w.get('deck_range_rate_mps', math.nan) if w.get('deck_range_valid') \
+            else math.nan
         return s
 
     def _evaluate(self, now: float) -> bool:
@@ -412,6 +417,8 @@ class ControllerNode(Node):
             'gain_updates_rejected': self.gain_updates_rejected,
             'setpoint_target_mps': self.law.ramp.target_mps,
             'feedforward_enabled': self.law.feedforward_enabled,
+            'feedforward_source': self.law.ff.source,
+            'feedforward_fallbacks_to_mru': self.law.ff.fallbacks,
             'open_loop': self.law.open_loop,
             'output': self.last_output,
             'steps': self.steps,

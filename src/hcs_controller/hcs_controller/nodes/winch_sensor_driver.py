@@ -16,7 +16,8 @@ from ..drivers.winch import FRAMES, EStopSample, WinchAssembler, estop_fail_safe
 from .driver_base import PUB_QOS, CanDriverNode, fill_message, tune_process_for_latency
 
 WINCH_FIELDS = ('drum_speed_radps', 'rope_length_m', 'rope_speed_mps', 'relative_velocity_mps',
-                'load_pressure_pa', 'supply_pressure_pa', 'valid', 'status')
+                'load_pressure_pa', 'supply_pressure_pa', 'valid', 'status',
+                'deck_range_m', 'deck_range_rate_mps', 'deck_range_valid')
 
 PARAMS = [
     ParamSpec('stale_after_frames', 'int',
