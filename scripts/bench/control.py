@@ -7,7 +7,11 @@
 For paper_case1, paper_case2, level5_lowering and the two JONSWAP seas, on the same
 sea realisations (seeds) for every variant:
   pid      the configured gains of config/controller.yaml, feedforward off
-  pid_ff   the same gains with the crane-tip feedforward on
+  pid_ff   the same gains with the feedforward on from the configured source
+           (feedforward_source: deck_range, the boom-tip range rate to the deck, which
+           sees both vessels' motion)
+  pid_ff_mru  the same with the crane-tip feedforward from the MRU rates only
+           (feedforward_source: mru, the issue's eq. 4-5 feedforward)
   ga       GA-tuned gains (filled by the tuner: --ga-gains FILE or
            runs/bench/control_ga_gains.json, JSON {scenario: [kp, ki, kd]} or
            {scenario: {"kp":..,"ki":..,"kd":..}}, optionally "*" for all scenarios);
@@ -101,6 +105,7 @@ def main(argv=None) -> int:
         'seeds': a.seeds,
         'duration_s': a.duration,
         'configured_gains': {'kp': gains[0], 'ki': gains[1], 'kd': gains[2]},
+        'configured_feedforward_source': cfg['feedforward_source'],
         'ga_gains_source': ga_source,
         'definitions': {
             'compensation_ratio': '1 - RMS(rel - setpoint) / RMS(crane_tip_vz - deck_vz), compensating, '
@@ -121,7 +126,8 @@ def main(argv=None) -> int:
             sc = with_duration(sc, min(a.duration, sc.duration_s))
         entry = {'duration_s': sc.duration_s, 'setpoint_mps': sc.setpoint_mps}
         variants = [('pid', {'feedforward_enabled': False}, None),
-                    ('pid_ff', {'feedforward_enabled': True}, None)]
+                    ('pid_ff', {'feedforward_enabled': True}, None),
+                    ('pid_ff_mru', {'feedforward_enabled': True, 'feedforward_source': 'mru'}, None)]
         g = ga.get(name, ga.get('*'))
         if g is not None:
             variants.append(('ga', {'feedforward_enabled': False}, g))
@@ -143,7 +149,9 @@ def main(argv=None) -> int:
                 d: {'gain': 0.0} for d in ('surge', 'sway', 'heave', 'roll', 'pitch', 'yaw')}})
             entry['fixed_target'] = {}
             for label, settings in (('pid', {'feedforward_enabled': False}),
-                                    ('pid_ff', {'feedforward_enabled': True})):
+                                    ('pid_ff', {'feedforward_enabled': True}),
+                                    ('pid_ff_mru', {'feedforward_enabled': True,
+                                                    'feedforward_source': 'mru'})):
                 fig = evaluate(fixed, settings, seeds=a.seeds, step_response=False)
                 entry['fixed_target'][label] = {
                     'compensation_ratio': _num(np.mean(fig['compensation_ratio'])),
@@ -171,15 +179,15 @@ def main(argv=None) -> int:
         return '   n/a' if x is None else f'{x:6.4f}'
     print(f'control quality, seeds {a.seeds}, gains kp={gains[0]:g} ki={gains[1]:g} kd={gains[2]:g}'
           f' (config/controller.yaml)')
-    print(f'{"scenario":16s} {"variant":7s} {"ratio":>6s} {"min":>6s} {"rms m/s":>8s} {"oversh":>7s}'
+    print(f'{"scenario":16s} {"variant":10s} {"ratio":>6s} {"min":>6s} {"rms m/s":>8s} {"oversh":>7s}'
           f' {"os raw":>7s} {"sse":>7s} {"sat":>6s}')
     for name, e in result['scenarios'].items():
-        for label in ('pid', 'pid_ff', 'ga'):
+        for label in ('pid', 'pid_ff', 'pid_ff_mru', 'ga'):
             s = e.get(label)
             if not s or 'compensation_ratio' not in s:
-                print(f'{name:16s} {label:7s} {"not available":>20s}')
+                print(f'{name:16s} {label:10s} {"not available":>20s}')
                 continue
-            print(f'{name:16s} {label:7s} {f4(s["compensation_ratio"])} {f4(s["compensation_ratio_min"])}'
+            print(f'{name:16s} {label:10s} {f4(s["compensation_ratio"])} {f4(s["compensation_ratio_min"])}'
                   f' {f4(s["rms_tracking_error_mps"]):>8s} {pct(s["overshoot"]):>7s}'
                   f' {pct(s["overshoot_raw"]):>7s} {pct(s["steady_state_error"]):>7s}'
                   f' {pct(s["saturated_fraction"]):>6s}')
@@ -187,7 +195,8 @@ def main(argv=None) -> int:
         ft = e.get('fixed_target')
         if ft:
             print(f'{name:16s} fixed target (supply vessel still): ratio pid {f4(ft["pid"]["compensation_ratio"])}'
-                  f', pid_ff {f4(ft["pid_ff"]["compensation_ratio"])}')
+                  f', pid_ff {f4(ft["pid_ff"]["compensation_ratio"])}'
+                  f', pid_ff_mru {f4(ft["pid_ff_mru"]["compensation_ratio"])}')
     print('targets (paper cases):', json.dumps(met))
     print(f'wrote {OUT.relative_to(ROOT)} in {result["wall_s"]} s')
     return 0
