@@ -49,6 +49,8 @@ from .setpoint import SetpointRamp
 
 MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP')
 SAFE_MODES = ('HOLD', 'FAULT', 'STOP')
+# kd schedule: scale = clip(L / L_ref, 0.25, 4) (0-d operands: numpy is faster with them)
+_KD_SCALE_MIN, _KD_SCALE_MAX = np.asarray(0.25), np.asarray(4.0)
 
 
 class HeaveControlLaw:
@@ -102,9 +104,9 @@ class HeaveControlLaw:
         if self.kd_ref_length_m <= 0.0 or 'rope_length_m' not in sensors:
             return
         length = self._vec(sensors['rope_length_m'])
-        if not np.isfinite(length).all():
+        if not math.isfinite(float(np.add.reduce(length, None))):     # a finite sum: all finite
             length = np.where(np.isfinite(length), length, self.kd_ref_length_m)
-        scale = np.minimum(np.maximum(length / self.kd_ref_length_m, 0.25), 4.0)   # = np.clip
+        scale = np.minimum(np.maximum(length / self.kd_ref_length_m, _KD_SCALE_MIN), _KD_SCALE_MAX)
         kd = self.kd_base * scale
         self.pid.kd = kd.reshape(()) if self.kd_base.ndim == 0 and kd.size == 1 else kd
 

@@ -47,6 +47,7 @@ import numpy as np
 ANTIWINDUP_STRATEGIES = ('none', 'back_calculation', 'conditional_integration')
 DERIVATIVE_SOURCES = ('error', 'measurement')
 _EPS = np.finfo(float).eps
+_sum, _min = np.add.reduce, np.minimum.reduce     # without the ndarray method wrappers
 _INF = math.inf
 
 
@@ -217,7 +218,6 @@ class Pid:
             raise ValueError(f'Pid is called with a negative dt ({dt_s})')
 
         e = _arr(error)
-        ok = np.isfinite(e)
         y = None if measurement is None else _arr(measurement)
         y_checked = False                   # y's finiteness is part of ok
         if error_dot is not None:
@@ -225,21 +225,30 @@ class Pid:
         elif self.derivative_on == 'measurement':
             if y is None:
                 raise ValueError("derivative_on='measurement' needs the measurement")
-            ok = ok & np.isfinite(y)
             y_checked = True
             d_raw = -(y - self.meas_last) / dt
         else:
             d_raw = (e - self.p_error_last) / dt
-        ok = ok & np.isfinite(d_raw)
-        shape = np.broadcast(e, d_raw, self.kp, self.ki, self.kd, self.i_term, self.cmd).shape
-        if np.shape(ok) != shape:
-            ok = ok & np.ones(shape, dtype=bool)
-        # every element finite and every state array already of the result shape (the
-        # batch case after the first call): the masks below would select everything,
-        # so they are skipped; the arithmetic is the same either way
-        every = (bool(ok.all()) and e.shape == shape and (y is None or y.shape == shape)
-                 and self.p_error.shape == shape and self.p_error_last.shape == shape
-                 and self.d_error.shape == shape and self.meas_last.shape == shape)
+        # `every`: the batch case after the first call. Every input and state array has
+        # the one shape of e and every element is finite (a finite sum of e + d_raw has no
+        # NaN or inf anywhere; a non-finite y makes d_raw non-finite): the masks below would
+        # select everything, so they are skipped. The arithmetic is the same either way.
+        sh = e.shape
+        every = (d_raw.shape == sh and self.kp.shape == sh and self.ki.shape == sh
+                 and self.kd.shape == sh and self.i_term.shape == sh and self.cmd.shape == sh
+                 and self.p_error.shape == sh and self.p_error_last.shape == sh
+                 and self.d_error.shape == sh and self.meas_last.shape == sh
+                 and (y is None or y.shape == sh) and math.isfinite(float(_sum(e + d_raw, None))))
+        if every:
+            shape, ok = sh, None
+        else:
+            ok = np.isfinite(e)
+            if y_checked:
+                ok = ok & np.isfinite(y)
+            ok = ok & np.isfinite(d_raw)
+            shape = np.broadcast(e, d_raw, self.kp, self.ki, self.kd, self.i_term, self.cmd).shape
+            if np.shape(ok) != shape:
+                ok = ok & np.ones(shape, dtype=bool)
         alpha = self._filter_alpha(dt)
         if every:
             e_s = e.copy()                  # a copy: the caller's array is not state
@@ -256,26 +265,29 @@ class Pid:
         hi = self.u_max if u_max is None else _arr(u_max)
         cmd = np.minimum(np.maximum(cmd_unsat, lo), hi)        # np.clip, without its wrapper
 
-        integrate = ~_is_zero(e_s, self.error_deadband)
-        if not every:
-            integrate = ok & integrate
+        db = self.error_deadband
+        ki_all = True                       # every ki != 0 (back calculation integrates only those)
         if self.antiwindup == 'back_calculation':
-            ki_nonzero, trk_regular = self._gain_masks()
+            ki_nonzero, trk_regular, ki_all = self._gain_masks()
             if trk_regular:                 # finite t_t > 0: the division cannot warn
                 di = dt * (self.ki * e_s + (cmd - cmd_unsat) / self.tracking_time_constant_s)
             else:
                 with np.errstate(divide='ignore', invalid='ignore'):
                     di = dt * (self.ki * e_s + (cmd - cmd_unsat) / self.tracking_time_constant_s)
-            integrate = integrate & ki_nonzero
-        elif self.antiwindup == 'conditional_integration':
-            di = dt * self.ki * e_s
-            saturated = ~_is_zero(cmd_unsat - cmd)
-            integrate = integrate & ~(saturated & (e_s * cmd_unsat > 0))
         else:
             di = dt * self.ki * e_s
-        if integrate.all() and integrate.shape == shape:
-            i_term = self.i_term + di
+        if (every and ki_all and db.ndim == 0 and self.antiwindup != 'conditional_integration'
+                and _min(np.abs(e_s), None) > db):
+            i_term = self.i_term + di       # every element integrates (|e| > deadband everywhere)
         else:
+            integrate = ~_is_zero(e_s, db)
+            if not every:
+                integrate = ok & integrate
+            if self.antiwindup == 'back_calculation':
+                integrate = integrate & ki_nonzero
+            elif self.antiwindup == 'conditional_integration':
+                saturated = ~_is_zero(cmd_unsat - cmd)
+                integrate = integrate & ~(saturated & (e_s * cmd_unsat > 0))
             i_term = np.where(integrate, self.i_term + np.where(integrate, di, 0.0), self.i_term)
         i_term = np.minimum(np.maximum(i_term, self.i_min), self.i_max)
 
@@ -286,11 +298,12 @@ class Pid:
             self.p_error = e_s
             self.p_error_last = e_s
             if y is not None:
-                self.meas_last = y.copy() if y_checked else np.where(ok & np.isfinite(y), y, self.meas_last)
+                self.meas_last = y.copy() if y_checked else np.where(np.isfinite(y), y, self.meas_last)
             self.p_term = p_term
             self.d_term = d_term
             self.cmd_unsat = cmd_unsat
             self.cmd = cmd
+            self.finite = np.ones(shape, dtype=bool)
         else:
             self.i_term = np.where(ok, i_term, self.i_term)
             self.p_error = np.where(ok, e_s, self.p_error)
@@ -301,7 +314,7 @@ class Pid:
             self.d_term = np.where(ok, d_term, np.nan)
             self.cmd_unsat = np.where(ok, cmd_unsat, np.nan)
             self.cmd = np.where(ok, cmd, np.nan)
-        self.finite = ok
+            self.finite = ok
         self._started = True
         return _out(self.cmd)
 
@@ -314,14 +327,15 @@ class Pid:
         return c[2]
 
     def _gain_masks(self):
-        """(ki != 0, every t_t finite and > 0), cached while ki and t_t are the same objects
-        (set_gains replaces them, it never writes into them)."""
+        """(ki != 0, every t_t finite and > 0, every ki != 0), cached while ki and t_t are
+        the same objects (set_gains replaces them, it never writes into them)."""
         c = self._mask_cache
         ki, trk = self.ki, self.tracking_time_constant_s
         if c is None or c[0] is not ki or c[1] is not trk:
             t = np.asarray(trk)
-            c = self._mask_cache = (ki, trk, ~_is_zero(ki), bool(np.all(np.isfinite(t) & (t > 0))))
-        return c[2], c[3]
+            nz = ~_is_zero(ki)
+            c = self._mask_cache = (ki, trk, nz, bool(np.all(np.isfinite(t) & (t > 0))), bool(np.all(nz)))
+        return c[2], c[3], c[4]
 
     __call__ = compute
 

@@ -151,7 +151,9 @@ class _SensorSnapshot(Mapping):
             d, name = _ANGLE_KEYS[key]
             v = cp(self._ch(d, name))
         elif key == 'relative_velocity_mps':
-            v = self._V[2] - self._ch(1, 'deck_z')
+            col = self._kin[1, :, pl.points.index['deck_z']]
+            # a shared sea's one deck row as a 0-d operand (same values as repeating it N times)
+            v = self._V[2] - (col if col.shape[0] == pl.n else col.reshape(()))
         elif key == 'tip_deck_range_m':
             v = cp(self._ch(0, 'tip_z') - self._ch(0, 'deck_z'))
         elif key == 'tip_deck_rate_mps':
@@ -567,11 +569,15 @@ class BatchPlant:
         tab = self.points.evaluate_pv_many(t)
         self._ktab = tab
         # the tip (channels 0..2) at mid-step, (start + end) * 0.5 as _next_kin_mid computes
-        # it, laid out (T, pos|vel, xyz, N|1)
+        # it, laid out (T, pos|vel, xyz, N); a shared sea's single row is repeated for the
+        # N plants when that fits in max_bytes (numpy is faster on equal shapes than
+        # broadcasting a (3, 1) operand)
         prev = np.concatenate([self._kin[None], tab[:-1]])
-        mid = (prev[:, :, :, 0:3] + tab[:, :, :, 0:3]) * 0.5
-        self._mtab = np.ascontiguousarray(mid.transpose(0, 1, 3, 2))
-        self._ktab_t = t
+        mid = ((prev[:, :, :, 0:3] + tab[:, :, :, 0:3]) * 0.5).transpose(0, 1, 3, 2)
+        if mid.shape[3] == 1 and steps * 6 * self.n * 8 <= max_bytes:
+            mid = np.broadcast_to(mid, mid.shape[:3] + (self.n,))
+        self._mtab = np.ascontiguousarray(mid)
+        self._ktab_t = t.tolist()
         self._ktab_h = h
         self._ktab_i = 0
         return True
@@ -673,7 +679,7 @@ class BatchPlant:
         sq = np.sqrt(np.maximum(dpv, p_lam))
         kx = cf.k_v * xm
         q = kx * dpv / sq
-        kc = np.abs(kx) * np.where(dpv < p_lam, 1.0, 0.5) / sq
+        kc = np.abs(kx) * np.where(dpv < p_lam, cf.one, cf.half) / sq
         # explicit increments h f(t + h/2, y)
         r_u = h_im * (T - c_r * p - cf.b_r * u + ff)
         r_p = cf.h_ch * (q + c_r * u - cf.c_s * p)
