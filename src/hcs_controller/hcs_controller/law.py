@@ -84,6 +84,7 @@ class HeaveControlLaw:
         self.open_loop = bool(s['open_loop'])
         self.output_limit = float(s['output_limit'])
         self.max_output_step = float(s['max_output_step'])
+        self._limit_cache = None
         self.reset()
 
     # ------------------------------------------------------------------ config
@@ -189,9 +190,9 @@ class HeaveControlLaw:
             return self.output.copy()
 
         prev = self.output
-        step = self.max_output_step
-        lo = np.maximum(-self.output_limit, prev - step)
-        hi = np.minimum(self.output_limit, prev + step)
+        neg_limit, limit, step = self._limits()
+        lo = np.maximum(neg_limit, prev - step)
+        hi = np.minimum(limit, prev + step)
 
         if mode != 'COMPENSATING':  # IDLE, ARMED: back to 0 under the rate limit
             self.compensating = False
@@ -251,6 +252,17 @@ class HeaveControlLaw:
         }
         self.output = u
         return u.copy()
+
+
+    def _limits(self):
+        """(-output_limit, output_limit, max_output_step) as 0-d arrays (numpy is faster
+        with them than with Python floats; same values), cached while they stay."""
+        key = (self.output_limit, self.max_output_step)
+        c = self._limit_cache
+        if c is None or c[0] != key:
+            c = self._limit_cache = (key, (np.asarray(-self.output_limit), np.asarray(self.output_limit),
+                                           np.asarray(self.max_output_step)))
+        return c[1]
 
 
 def crane_tip_velocity(sensors: dict, settings: dict) -> np.ndarray:

@@ -24,6 +24,7 @@ class SetpointRamp:
         if not (filter_tc_s >= 0.0) or not math.isfinite(filter_tc_s):
             raise ValueError(f'setpoint_filter_tc_s must be finite and >= 0, got {filter_tc_s}')
         self.filter_tc_s = float(filter_tc_s)
+        self._coef = None
         self.set_ramp(ramp_mps2)
         self.set_target(target_mps)
         self.reset(0.0)
@@ -46,15 +47,26 @@ class SetpointRamp:
 
     def step(self, dt_s: float) -> np.ndarray:
         dt = float(dt_s)
-        max_change = self.ramp_mps2 * dt
+        target, max_change, neg_change, alpha = self._coefficients(dt)
         # rate limit: clip(target - limited, -max_change, max_change) (np.clip without its wrapper)
-        self.limited = self.limited + np.minimum(np.maximum(self.target_mps - self.limited, -max_change),
-                                                 max_change)
+        self.limited = self.limited + np.minimum(np.maximum(target - self.limited, neg_change), max_change)
         if self.filter_tc_s > 0.0:
-            self.value = self.value + dt / (self.filter_tc_s + dt) * (self.limited - self.value)
+            self.value = self.value + alpha * (self.limited - self.value)
         else:
             self.value = self.limited.copy()
         return self.value
+
+    def _coefficients(self, dt: float):
+        """(target, ramp * dt, -ramp * dt, dt / (t_f + dt)) as 0-d arrays (numpy is faster
+        with them than with Python floats; same values), cached while the inputs stay."""
+        key = (self.target_mps, self.ramp_mps2, self.filter_tc_s, dt)
+        c = self._coef
+        if c is None or c[0] != key:
+            max_change = self.ramp_mps2 * dt
+            alpha = dt / (self.filter_tc_s + dt) if self.filter_tc_s > 0.0 else 0.0
+            c = self._coef = (key, tuple(np.asarray(v) for v in (self.target_mps, max_change,
+                                                                  -max_change, alpha)))
+        return c[1]
 
     @property
     def settled(self) -> bool:
