@@ -25,7 +25,7 @@ def thread_policies(pid: int) -> set[tuple[str, int]]:
 
 def test_control_path_is_sched_fifo(tmp_path):
     with Graph(tmp_path) as g:
-        can = g.start_can()
+        can = g.start_can(rt_priority=50)   # config/can_server.yaml: time-shared by default
         wait_for(lambda: thread_policies(can.pid) == {('SCHED_FIFO', 50)}, 10.0, what='CAN server FIFO')
         drv = g.start('hcs_controller', 'winch_sensor_driver', 'winch_sensor_driver.yaml', can=True)
         ctl = g.start('hcs_controller', 'controller', 'controller.yaml')
@@ -39,6 +39,13 @@ def test_control_path_is_sched_fifo(tmp_path):
             assert pols == {('SCHED_FIFO', 50)}, (proc.name, pols)
         wait_for(lambda: 'scheduling: SCHED_OTHER' in low.log_text(), 30.0, what='servo_driver scheduling')
         assert thread_policies(low.pid) == {('SCHED_OTHER', 0)}
+
+
+def test_can_server_follows_its_config(tmp_path):
+    with Graph(tmp_path) as g:
+        can = g.start_can()
+        wait_for(lambda: 'scheduling SCHED_OTHER' in can.log_text(), 10.0, what='CAN server log')
+        assert thread_policies(can.pid) == {('SCHED_OTHER', 0)}
 
 
 def test_priority_is_validated():

@@ -96,7 +96,9 @@ WATCHDOG_S = 0.1
 # This process plays the devices (hardware: they send on time whatever the host does)
 # and timestamps both ends; it runs SCHED_FIFO at the control path's priority so the
 # harness's own scheduling delays are not counted as loop latency. The echo client of
-# the baseline runs at the same priority, so the baseline is measured the same way.
+# the baseline runs at the same priority, so the baseline is measured the same way. So
+# does the CAN server (the bus itself; config/can_server.yaml keeps it time-shared in
+# the demo, where the simulated plant is time-shared).
 HARNESS_PRIORITY = 50
 
 
@@ -131,7 +133,7 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
     g = Graph(log_dir)
     probe = devices = recorder = rtt_bus = None
     try:
-        g.start_can()
+        g.start_can(rt_priority=HARNESS_PRIORITY)   # the bus, like the devices: on time
         cp = controller_params(rate_hz)
         if topology == 'single_process':
             g.start('hcs_controller', 'single_process', 'single_process.yaml', cp, can=True)
@@ -334,8 +336,8 @@ def main(argv=None) -> int:
                 'leaving the bus (python-can-remote on 127.0.0.1); both ends timed in one process',
         'duration_s': a.duration, 'rtt_duration_s': rtt_s,
         'controller_for_pairing': controller_params(0.0) | {'loop_rate_hz': 'per case'},
-        'scheduling': {'harness': harness_sched, 'graph': 'realtime_priority of config/*.yaml, '
-                       'CAN server: config/can_server.yaml'},
+        'scheduling': {'harness': harness_sched, 'can_server': f'SCHED_FIFO {HARNESS_PRIORITY}',
+                       'nodes': 'realtime_priority of config/*.yaml'},
         'machine': {'cpus': os.cpu_count(), 'loadavg_after': [round(x, 2) for x in load],
                     'python': platform.python_version(), 'note': 'shared by other agents'},
         'targets': TARGETS,

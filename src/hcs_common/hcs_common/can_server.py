@@ -3,11 +3,9 @@
     python -m hcs_common.can_server [--rt-priority N] -H 127.0.0.1 -p PORT -i virtual -c NAME
 
 All other arguments go to python-can-remote unchanged (always give -H 127.0.0.1: the
-bus must not be reachable from off this machine). Two process settings first:
-- GIL switch interval 0.2 ms instead of 5 ms: the server runs two threads per client,
-  and a frame whose thread waits for the GIL would otherwise wait up to 5 ms per hop;
-- SCHED_FIFO at --rt-priority (default: config/can_server.yaml), like the control-path
-  nodes (hcs_common.realtime), 0 = time-shared.
+bus must not be reachable from off this machine). Two process settings first, from
+config/can_server.yaml (see the reasons there): the GIL switch interval and the
+SCHED_FIFO priority (hcs_common.realtime; --rt-priority N overrides, 0 = time-shared).
 Clients should open their bus with acceptance filters (CanCodec.acceptance_filters):
 the server then forwards each client only the frames it reads.
 """
@@ -19,33 +17,35 @@ from hcs_common import paths
 from hcs_common.config import ConfigError, load_yaml
 from hcs_common.realtime import apply_to_process, check_priority
 
-GIL_SWITCH_INTERVAL_S = 0.0002
-
-
-def configured_priority() -> int:
+def configured() -> tuple[int, float]:
+    """(realtime_priority, gil_switch_interval_s) from config/can_server.yaml."""
     path = paths.config_dir() / 'can_server.yaml'
     doc = load_yaml(path)
-    if 'realtime_priority' not in doc:
-        raise ConfigError(str(path), 'realtime_priority', 'missing')
+    for key in ('realtime_priority', 'gil_switch_interval_s'):
+        if key not in doc:
+            raise ConfigError(str(path), key, 'missing')
     try:
-        return check_priority(doc['realtime_priority'])
+        prio = check_priority(doc['realtime_priority'])
     except ValueError as exc:
         raise ConfigError(str(path), 'realtime_priority', str(exc)) from None
+    gil = doc['gil_switch_interval_s']
+    if isinstance(gil, bool) or not isinstance(gil, (int, float)) or not 1e-5 <= gil <= 0.1:
+        raise ConfigError(str(path), 'gil_switch_interval_s', f'expected 1e-5..0.1 s, got {gil!r}')
+    return prio, float(gil)
 
 
 def main(argv=None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     try:
+        priority, gil_s = configured()
         if '--rt-priority' in args:
             i = args.index('--rt-priority')
             priority = check_priority(int(args[i + 1]))
             del args[i:i + 2]
-        else:
-            priority = configured_priority()
     except (ValueError, IndexError, ConfigError) as exc:
         print(f'[hcs] can_server: configuration error: {exc}', file=sys.stderr, flush=True)
         return 2
-    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+    sys.setswitchinterval(gil_s)
     print(f'[hcs] can_server: scheduling {apply_to_process(priority)}', file=sys.stderr, flush=True)
     from can_remote.__main__ import main as remote_main
     sys.argv = ['can_remote'] + args

@@ -154,13 +154,16 @@ class ManagedProcess:
 class CanServer(ManagedProcess):
     """python-can-remote server on 127.0.0.1 serving one virtual channel."""
 
-    def __init__(self, env: dict, log_path: Path, port: int | None = None):
+    def __init__(self, env: dict, log_path: Path, port: int | None = None,
+                 rt_priority: int | None = None):
         self.port = port or free_port()
-        # bound to loopback only (-H 127.0.0.1); test_locality checks the listening socket
         # python-can-remote's server via hcs_common.can_server (GIL switch interval and
-        # real-time priority of the control path first), bound to loopback only
+        # scheduling from config/can_server.yaml, `rt_priority` overrides), bound to
+        # loopback only (-H 127.0.0.1); test_locality checks the listening socket
         argv = [sys.executable, '-m', 'hcs_common.can_server', '-H', '127.0.0.1', '-p', str(self.port),
                 '-i', 'virtual', '-c', f'hcs{self.port}']
+        if rt_priority is not None:
+            argv += ['--rt-priority', str(int(rt_priority))]
         super().__init__('can_remote', argv, env, log_path)  # host 127.0.0.1
         wait_for(self._accepting, 15.0, what=f'CAN server on 127.0.0.1:{self.port}')
 
@@ -197,8 +200,9 @@ class Graph:
     def can_params(self) -> dict:
         return {'can_interface': 'remote', 'can_channel': self.can.url}
 
-    def start_can(self) -> CanServer:
-        self.can = CanServer(self.env, self.log_dir / 'can_remote.log')  # host 127.0.0.1
+    def start_can(self, rt_priority: int | None = None) -> CanServer:
+        self.can = CanServer(self.env, self.log_dir / 'can_remote.log',  # host 127.0.0.1
+                             rt_priority=rt_priority)
         return self.can
 
     def executable(self, package: str, exe: str) -> Path:
