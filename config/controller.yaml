@@ -23,8 +23,9 @@ controller:
     setpoint_mps: -0.3
     setpoint_ramp_mps2: 0.15
     setpoint_filter_tc_s: 0.3      # rounds the ramp corners so they do not ring the rope mode
-    # --- feedforward of the crane tip vertical velocity (MRU heave rate + lever arm x rates)
-    feedforward_enabled: false
+    # --- feedforward of the tip-to-deck motion (feedforward.py): on by default with the
+    # boom-tip range sensor (demo paper_case1: ratio 0.955 without, 0.991 with it)
+    feedforward_enabled: true
     feedforward_gain: 1.0
     feedforward_source: deck_range # boom-tip range rate to the deck (sees both vessels); falls back
                                    # to the MRU tip velocity wherever the range sensor is not valid
