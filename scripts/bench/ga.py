@@ -324,6 +324,7 @@ def table(result):
                                  f"{str(r.get('first_accepted_evaluation', '-')):>6} "
                                  f"{'y' if r['accepted'] else 'n':>3}")
         lines.append('')
+        lines.append('summary over seeds (median / worst J over the accepted runs only)')
         lines.append(f"{'scenario':<12} {'optimiser':<12} {'accepted':>9} {'median J':>9} {'worst J':>8} "
                      f"{'median 1st ok eval':>18}")
         for sc, sm in p['summary'].items():
