@@ -232,7 +232,7 @@ class HeaveControlLaw:
         else:
             u_min, u_max = lo, hi                          # lo - 0.0 == lo exactly
         u_pid = self._vec(self.pid.compute(e_in, dt, measurement=y, u_min=u_min, u_max=u_max))
-        if every and np.isfinite(u_pid).all():
+        if every and math.isfinite(float(np.add.reduce(u_pid, None))):   # finite sum: all finite
             u = np.minimum(np.maximum(u_pid + u_ff_s, lo), hi)                 # = np.clip
             self.nonfinite = np.zeros(self.n, dtype=bool)
             self.error = e

@@ -59,8 +59,12 @@ def test_a_non_finite_element_leaves_the_others_bit_identical():
             assert np.isnan(b[1]) and not dirty.finite[1] and dirty.finite[[0, 2]].all()
 
 
-def test_law_batch_with_a_non_finite_measurement_matches_the_clean_batch_elsewhere():
-    st = settings_from_yaml(config_dir() / 'controller.yaml')
+@pytest.mark.parametrize('feedforward', [False, True])
+def test_law_batch_with_a_non_finite_measurement_matches_the_clean_batch_elsewhere(feedforward):
+    st = dict(settings_from_yaml(config_dir() / 'controller.yaml'))
+    st.update(feedforward_enabled=feedforward, ff_lever_arm_x_m=3.0)
+    if 'feedforward_source' in st:
+        st['feedforward_source'] = 'mru'
     n = 3
     laws = [HeaveControlLaw(None, n=n, base=st) for _ in range(2)]
     for law in laws:
@@ -71,9 +75,10 @@ def test_law_batch_with_a_non_finite_measurement_matches_the_clean_batch_elsewhe
         y_bad = row.copy()
         if 300 <= i < 305:
             y_bad[2] = np.inf
-        length = np.full(n, 15.0 + 0.01 * i)
-        a = laws[0].step({'relative_velocity_mps': row, 'rope_length_m': length}, 0.005, mode)
-        b = laws[1].step({'relative_velocity_mps': y_bad, 'rope_length_m': length}, 0.005, mode)
+        mru = {'rope_length_m': np.full(n, 15.0 + 0.01 * i), 'heave_rate_mps': 0.5 * row,
+               'pitch_rate_radps': 0.01 * row, 'roll_rate_radps': np.zeros(n)}
+        a = laws[0].step({'relative_velocity_mps': row, **mru}, 0.005, mode)
+        b = laws[1].step({'relative_velocity_mps': y_bad, **mru}, 0.005, mode)
         assert np.array_equal(a[:2], b[:2]), i
         if 300 <= i < 305:
             assert b[2] == 0.0 and laws[1].nonfinite[2] and not laws[1].nonfinite[:2].any()

@@ -128,6 +128,10 @@ class _SensorSnapshot(Mapping):
     def __contains__(self, key):
         return key in _SENSOR_SET
 
+    def get(self, key, default=None):
+        # Mapping.get would raise and catch a KeyError for a key the plant does not have
+        return self[key] if key in _SENSOR_SET else default
+
     def _ch(self, d, name):
         col = self._kin[d, :, self._pl.points.index[name]]
         n = self._pl.n
