@@ -303,7 +303,7 @@ class Pid:
             self.d_term = d_term
             self.cmd_unsat = cmd_unsat
             self.cmd = cmd
-            self.finite = np.ones(shape, dtype=bool)
+            self.finite = np.isfinite(e_s)        # all True here (cheaper than np.ones)
         else:
             self.i_term = np.where(ok, i_term, self.i_term)
             self.p_error = np.where(ok, e_s, self.p_error)

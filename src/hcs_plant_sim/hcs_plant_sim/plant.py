@@ -135,7 +135,7 @@ class _SensorSnapshot(Mapping):
     def _ch(self, d, name):
         col = self._kin[d, :, self._pl.points.index[name]]
         n = self._pl.n
-        return col if col.shape[0] == n else np.full(n, col[0])
+        return col if col.shape[0] == n else col.repeat(n)     # a shared sea's one row, N times
 
     def __getitem__(self, key):
         v = self._vals.get(key)
