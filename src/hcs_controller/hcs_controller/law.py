@@ -216,13 +216,14 @@ class HeaveControlLaw:
 
         if self.feedforward_enabled:
             u_ff = self._vec(self.ff(sensors, dt))
-            ok = np.isfinite(y) & np.isfinite(u_ff)
+            total = np.add.reduce(y + u_ff, None)
         else:
             u_ff = np.zeros(self.n)
-            ok = np.isfinite(y)
-        # every input finite (the usual case): the masks would select everything and are
-        # skipped below; the arithmetic is the same either way
-        every = bool(ok.all())
+            total = np.add.reduce(y, None)
+        # every input finite (the usual case; a finite sum has no NaN or inf in it): the
+        # masks would select everything and are skipped below; the arithmetic is the same
+        every = math.isfinite(float(total))
+        ok = None if every else np.isfinite(y) & np.isfinite(u_ff)
         u_ff_s = u_ff if every else np.where(ok, u_ff, 0.0)
         e = r - y
         self._schedule_kd(sensors)
@@ -240,6 +241,8 @@ class HeaveControlLaw:
                           'd': self._vec(self.pid.d_term), 'ff': u_ff_s}
             self.output = u
             return u.copy()
+        if ok is None:                                     # inputs finite, the PID's command not
+            ok = np.isfinite(y) & np.isfinite(u_ff)
         ok = ok & np.isfinite(u_pid)
         u = np.where(ok, np.clip(np.where(ok, u_pid, 0.0) + u_ff_s, lo, hi), 0.0)
         self.nonfinite = ~ok
@@ -252,7 +255,6 @@ class HeaveControlLaw:
         }
         self.output = u
         return u.copy()
-
 
     def _limits(self):
         """(-output_limit, output_limit, max_output_step) as 0-d arrays (numpy is faster
