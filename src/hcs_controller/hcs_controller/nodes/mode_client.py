@@ -11,7 +11,8 @@ Timeline clock (`--clock`, parameter `clock`): 'sim' times the steps by the plan
 simulated time (sim_time_s of /hcs/sim/truth; falls back to this tool's own clock when
 no truth arrives within the service timeout), 'wall' by the time since this tool
 started (a vessel has no simulator). A step the controller refuses (e.g. ARMED before
-the sensors are fresh) is retried every `retry_period_s` until the next step is due.
+the sensors are fresh) is retried every `retry_period_s` until the next step is due, and
+at least for `service_timeout_s` (a late start must not skip ARMED).
 Configuration: config/mode_client.yaml (used when no --params-file is given).
 Unknown scenario or a bad timeline: exit 2 with a message naming the file and key.
 """
@@ -169,7 +170,12 @@ def run_timeline(node, executor, timeline, clock: str) -> int:
                       flush=True)
                 break
             why = 'no answer' if res is None else f'refused ({res[1]})'
-            if now() >= next_t or time.monotonic() >= give_up_wall:
+            # keep retrying until the next step is due -- and, when that moment has
+            # passed already (a late start on a loaded machine), for service_timeout_s:
+            # ARMED refused for a momentary input timeout must not leave the whole
+            # timeline in IDLE
+            if (now() >= next_t and time.monotonic() >= give_up_wall) or \
+                    (next_t == math.inf and time.monotonic() >= give_up_wall):
                 print(f'mode_client: t={now():7.2f} s {mode}: {why}; giving up', flush=True)
                 failures += 1
                 break
