@@ -12,10 +12,12 @@ sea realisations (seeds) for every variant:
            sees both vessels' motion)
   pid_ff_mru  the same with the crane-tip feedforward from the MRU rates only
            (feedforward_source: mru, the issue's eq. 4-5 feedforward)
-  ga       GA-tuned gains (filled by the tuner: --ga-gains FILE or
-           runs/bench/control_ga_gains.json, JSON {scenario: [kp, ki, kd]} or
+  ga       GA-tuned gains, feedforward off (as pid): --ga-gains FILE or
+           runs/bench/control_ga_gains.json (JSON {scenario: [kp, ki, kd]} or
            {scenario: {"kp":..,"ki":..,"kd":..}}, optionally "*" for all scenarios);
-           reported as not available when there is no such file
+           without either, the improved GA's best accepted gains of the last
+           `./scripts/bench.sh ga` (runs/bench/ga.json, paper cases); not available
+           for a scenario without GA gains
 Figures (hcs_controller.evaluation, i.e. hcs_common.metrics): compensation ratio,
 RMS tracking error, overshoot of the isolated setpoint step response and steady-state
 error (both n/a for a setpoint of 0), raw overshoot (waves included). Targets (issue 4):
@@ -71,9 +73,34 @@ def summarise(fig: dict) -> dict:
     return out
 
 
+GA_BENCH = ROOT / 'runs' / 'bench' / 'ga.json'
+
+
+def ga_bench_gains(path: Path = GA_BENCH) -> tuple[dict, str]:
+    """The improved GA's gains from `./scripts/bench.sh ga` (its `pid` section): per
+    scenario, the accepted run with the lowest objective (same model as the tuner)."""
+    if not path.is_file():
+        return {}, f'no GA gains ({path} not found: run ./scripts/bench.sh ga)'
+    try:
+        runs = json.loads(path.read_text())['pid']['scenarios']
+    except (KeyError, ValueError) as exc:
+        return {}, f'no GA gains ({path}: {exc!r})'
+    out = {}
+    for name, entry in runs.items():
+        rows = entry.get('improved') or []
+        rows = rows if isinstance(rows, list) else [rows]
+        ok = [r for r in rows if r.get('accepted')]
+        if ok:
+            best = min(ok, key=lambda r: r['objective'])
+            out[name] = [float(best['kp']), float(best['ki']), float(best['kd'])]
+    return out, f'{path.relative_to(ROOT)} (pid section: improved GA, best accepted run per scenario)'
+
+
 def load_ga_gains(path: Path | None) -> tuple[dict, str]:
     p = path or GA_DEFAULT
     if not p.is_file():
+        if path is None:
+            return ga_bench_gains()
         return {}, f'no GA gains ({p} not found; the tuner fills it)'
     data = json.loads(p.read_text())
     out = {}
