@@ -281,12 +281,21 @@ def bench_throughput(scenario, pop, horizon_s, control_dt_s, repeats=2):
             ev(rows)
             w.append((time.perf_counter() - t0, time.process_time() - c0))
         return min(w)
-    t_pop, c_pop = best_of(x)
-    t_one, _ = best_of(x[:1])
+    # "on one core": pinned to one CPU for the measurement (numpy runs single-threaded
+    # here anyway), the affinity restored afterwards
+    before = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {max(before)})
+    try:
+        pinned = sorted(os.sched_getaffinity(0))
+        t_pop, c_pop = best_of(x)
+        t_one, _ = best_of(x[:1])
+    finally:
+        os.sched_setaffinity(0, before)
     return {'scenario': scenario, 'population': pop, 'horizon_s': horizon_s, 'control_dt_s': control_dt_s,
             'population_wall_s': t_pop, 'population_cpu_s': c_pop, 'single_plant_wall_s': t_one,
             'speedup_vs_serial': (pop * t_one) / t_pop, 'target_wall_s': 1.0,
-            'evaluations_per_s': pop / t_pop, 'cpu_affinity': sorted(os.sched_getaffinity(0))}
+            'evaluations_per_s': pop / t_pop, 'cpu_affinity': pinned,
+            'loadavg': [round(v, 2) for v in os.getloadavg()]}
 
 
 def table(result):
@@ -369,7 +378,19 @@ def main(argv=None):
         result['pid'] = bench_pid(a.pid_scenarios.split(','), pop, gens, a.horizon_s, a.control_dt_s,
                                   seeds=range(1 if a.quick else a.pid_seeds),
                                   seed_initial=not a.pid_random_initial)
+    # the layout: top-level keys per optimiser with the camel figures (the
+    # same numbers as result['camel'][name]) and that optimiser's PID runs
+    for name in ('improved', 'traditional', 'scipy_de'):
+        entry = dict(result.get('camel', {}).get(name, {}))
+        if 'pid' in result:
+            entry['pid'] = {sc: v.get(name) for sc, v in result['pid']['scenarios'].items()}
+        if entry:
+            result[name] = entry
+    from hcs_controller.settings import settings_from_yaml
+    law = settings_from_yaml()
     result['meta'] = {'python': sys.version.split()[0], 'numpy': np.__version__,
+                      'law_feedforward': {'enabled': law['feedforward_enabled'],
+                                          'source': law['feedforward_source']},
                       'time_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(result, indent=2))
