@@ -137,10 +137,11 @@ class StribeckFriction:
         self.slope_d = c((6.0 / (v_d - v_s)) * (f_d - f_s))
         self.zero, self.one, self.two, self.three = c(0.0), c(1.0), c(2.0), c(3.0)
 
-    def __call__(self, v):
-        """Eq. (11)-(12): (F, dF/dv) as stribeck_mu(v, f_s, f_d, v_s, v_d)."""
+    def __call__(self, v, abs_v=None):
+        """Eq. (11)-(12): (F, dF/dv) as stribeck_mu(v, f_s, f_d, v_s, v_d); abs_v: |v| if
+        the caller has it."""
         one, two, three = self.one, self.two, self.three
-        a = np.abs(v)
+        a = np.abs(v) if abs_v is None else abs_v
         r1 = np.minimum(a * self.inv_v_s, one)
         r2 = np.minimum(np.maximum((a - self.v_s) * self.inv_dv, self.zero), one)
         mag = self.f_s * r1 * r1 * (three - two * r1) + self.df * r2 * r2 * (three - two * r2)

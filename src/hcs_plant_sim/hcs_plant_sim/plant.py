@@ -661,12 +661,14 @@ class BatchPlant:
         # friction eq. (11)-(12) and its slope
         if not (self.f_s or np.any(f_s)):
             ff, dff = 0.0, 0.0
-        elif _min(np.abs(u)) > self.v_d:
-            ff, dff = (cf.neg_f_d if friction is not None else -f_d) * np.sign(u), 0.0   # eq. (12), sliding
-        elif friction is not None:
-            ff, dff = friction(u)
         else:
-            ff, dff = hyd.stribeck_mu(u, f_s, f_d, self.v_s, self.v_d)
+            abs_u = np.abs(u)
+            if _min(abs_u) > self.v_d:                    # eq. (12), sliding
+                ff, dff = (cf.neg_f_d if friction is not None else -f_d) * np.sign(u), 0.0
+            elif friction is not None:
+                ff, dff = friction(u, abs_u)
+            else:
+                ff, dff = hyd.stribeck_mu(u, f_s, f_d, self.v_s, self.v_d)
         # servo valve (exact ZOH, hydraulics.ValveZoh) and orifice flow at the mean spool
         xs, vs = self.xs, self.vs
         xn = cf.phi00 * xs + cf.phi01 * vs + cf.gam0 * cmd
