@@ -274,25 +274,38 @@ def bench_throughput(scenario, pop, horizon_s, control_dt_s, repeats=2):
     x = b[:, 0] + rng.random((pop, 3)) * (b[:, 1] - b[:, 0])
 
     def best_of(rows):
-        """(wall, cpu) of the fastest repeat: perf_counter and process_time over the same batch."""
+        """(wall, cpu) of the fastest repeat, and the median wall: perf_counter and
+        process_time over the same batch."""
         w = []
         for _ in range(repeats):
             t0, c0 = time.perf_counter(), time.process_time()
             ev(rows)
             w.append((time.perf_counter() - t0, time.process_time() - c0))
-        return min(w)
+        best = min(w)
+        return best[0], best[1], float(np.median([x[0] for x in w]))
+
+    def numpy_op_ns():
+        """Machine-speed baseline in the same run: one small numpy multiply (50 floats)."""
+        a, b = np.ones(50), np.ones(50)
+        t0 = time.perf_counter()
+        for _ in range(20000):
+            np.multiply(a, b)
+        return (time.perf_counter() - t0) / 20000 * 1e9
     # "on one core": pinned to one CPU for the measurement (numpy runs single-threaded
     # here anyway), the affinity restored afterwards
     before = os.sched_getaffinity(0)
     os.sched_setaffinity(0, {max(before)})
     try:
         pinned = sorted(os.sched_getaffinity(0))
-        t_pop, c_pop = best_of(x)
-        t_one, _ = best_of(x[:1])
+        op_ns = numpy_op_ns()
+        t_pop, c_pop, t_pop_med = best_of(x)
+        t_one, _, _ = best_of(x[:1])
     finally:
         os.sched_setaffinity(0, before)
     return {'scenario': scenario, 'population': pop, 'horizon_s': horizon_s, 'control_dt_s': control_dt_s,
-            'population_wall_s': t_pop, 'population_cpu_s': c_pop, 'single_plant_wall_s': t_one,
+            'population_wall_s': t_pop, 'population_cpu_s': c_pop,
+            'population_wall_median_s': t_pop_med, 'repeats': repeats,
+            'numpy_multiply_50_ns': round(op_ns, 1), 'single_plant_wall_s': t_one,
             'speedup_vs_serial': (pop * t_one) / t_pop, 'target_wall_s': 1.0,
             'evaluations_per_s': pop / t_pop, 'cpu_affinity': pinned,
             'loadavg': [round(v, 2) for v in os.getloadavg()]}
@@ -345,8 +358,10 @@ def table(result):
         t = result['throughput']
         lines.append('')
         lines.append(f"throughput: population {t['population']} x {t['horizon_s']} s horizon: "
-                     f"{t['population_wall_s']:.3f} s wall, {t['population_cpu_s']:.3f} s CPU "
-                     f"(target <= {t['target_wall_s']} s wall); "
+                     f"{t['population_wall_s']:.3f} s wall (best of {t['repeats']}; median "
+                     f"{t['population_wall_median_s']:.3f}), {t['population_cpu_s']:.3f} s CPU "
+                     f"(target <= {t['target_wall_s']} s wall); numpy multiply baseline "
+                     f"{t['numpy_multiply_50_ns']:.0f} ns; "
                      f"1 plant: {t['single_plant_wall_s']:.3f} s -> {t['speedup_vs_serial']:.1f}x vs serial")
     return '\n'.join(lines)
 
@@ -371,8 +386,13 @@ def main(argv=None):
     seeds = range(10 if a.quick else a.seeds)
     result = {} if a.no_camel else {'camel': bench_camel(seeds)}
     if not a.no_throughput:
+        quiet = Path('/tmp/hcs-quiet')   # another process is timing something: wait
+        for _ in range(600):
+            if not quiet.exists():
+                break
+            time.sleep(1.0)
         result['throughput'] = bench_throughput('paper_case1', 50, a.horizon_s, a.control_dt_s,
-                                                repeats=1 if a.quick else 2)
+                                                repeats=1 if a.quick else 3)
     if not a.no_pid:
         pop, gens = (8, 3) if a.quick else (a.pid_population, a.pid_generations)
         result['pid'] = bench_pid(a.pid_scenarios.split(','), pop, gens, a.horizon_s, a.control_dt_s,
