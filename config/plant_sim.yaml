@@ -31,5 +31,7 @@ plant_sim:
     relvel_noise_mps: 0.0          # relative-velocity sensor noise (std)
     deck_range_rate_hz: 200.0      # boom-tip range sensor (DECK_RANGE; 0 = not fitted)
     deck_range_noise_mps: 0.0      # its range-rate noise (std)
+    realtime_priority: 40          # SCHED_FIFO below the control path (50): the plant stands for
+                                   # hardware, the GA tuner and the recorder must not stall it
     pressure_noise_pa: 0.0
     fault_inject_nan_at_s: -1.0    # test hook: state made NaN at this sim time (< 0 = off)

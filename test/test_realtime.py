@@ -25,7 +25,7 @@ def thread_policies(pid: int) -> set[tuple[str, int]]:
 
 def test_control_path_is_sched_fifo(tmp_path):
     with Graph(tmp_path) as g:
-        can = g.start_can(rt_priority=50)   # config/can_server.yaml: time-shared by default
+        can = g.start_can()   # config/can_server.yaml
         wait_for(lambda: thread_policies(can.pid) == {('SCHED_FIFO', 50)}, 10.0, what='CAN server FIFO')
         drv = g.start('hcs_controller', 'winch_sensor_driver', 'winch_sensor_driver.yaml', can=True)
         ctl = g.start('hcs_controller', 'controller', 'controller.yaml')
@@ -41,9 +41,9 @@ def test_control_path_is_sched_fifo(tmp_path):
         assert thread_policies(low.pid) == {('SCHED_OTHER', 0)}
 
 
-def test_can_server_follows_its_config(tmp_path):
+def test_can_server_priority_can_be_overridden(tmp_path):
     with Graph(tmp_path) as g:
-        can = g.start_can()
+        can = g.start_can(rt_priority=0)
         wait_for(lambda: 'scheduling SCHED_OTHER' in can.log_text(), 10.0, what='CAN server log')
         assert thread_policies(can.pid) == {('SCHED_OTHER', 0)}
 

@@ -97,8 +97,7 @@ WATCHDOG_S = 0.1
 # and timestamps both ends; it runs SCHED_FIFO at the control path's priority so the
 # harness's own scheduling delays are not counted as loop latency. The echo client of
 # the baseline runs at the same priority, so the baseline is measured the same way. So
-# does the CAN server (the bus itself; config/can_server.yaml keeps it time-shared in
-# the demo, where the simulated plant is time-shared).
+# does the CAN server (the bus itself; as config/can_server.yaml has it).
 HARNESS_PRIORITY = 50
 
 

@@ -61,6 +61,10 @@ PARAMS = [
     ParamSpec('mru_status', 'int', 'MRU status bits', min=0, max=15, read_only=True),
     ParamSpec('mru_settling_s', 'double', 'MRU settling bit duration', min=0.0, max=3600.0, read_only=True),
     ParamSpec('relvel_noise_mps', 'double', 'relative velocity noise (std)', min=0.0, max=1.0, read_only=True),
+    ParamSpec('realtime_priority', 'int',
+              'SCHED_FIFO priority of the process (hcs_common.realtime); 0 = time-shared. The '
+              'simulated plant stands for hardware: the tuner or the recorder must not stall it',
+              min=0, max=99, read_only=True),
     ParamSpec('deck_range_rate_hz', 'double', 'boom-tip range sensor (DECK_RANGE) frame rate; 0 = not fitted',
               min=0.0, max=1000.0, read_only=True),
     ParamSpec('deck_range_noise_mps', 'double', 'range-rate noise (std)', min=0.0, max=1.0, read_only=True),
@@ -78,6 +82,8 @@ class PlantSimNode(Node):
         # configuration errors (ConfigError is a ValueError) surface before anything starts
         self.scenario = load_scenario(p['scenario'])
         plant_params = load_plant_params(p['plant_file'] or None)
+        self.realtime_priority = p['realtime_priority']
+        self.realtime_status = 'not applied'
         self.dt = 1.0 / p['physics_rate_hz']
         self.plant = BatchPlant(plant_params, self.scenario, n=1, seed=p['seed'], max_step_s=self.dt)
         self.codec = CanCodec(p['dbc_file'] or None)
@@ -211,6 +217,7 @@ class PlantSimNode(Node):
     def _collect(self):
         sv = self.servo.counters()
         values = {
+            'scheduling': self.realtime_status,
             'sim_time_s': self.plant.t_s, 'physics_steps': self.steps, 'overruns': self.overruns,
             'skipped_s': self.skipped_s, 'max_lag_s': self.max_lag_s,
             'frames_sent': self.frames_sent, 'frames_failed': self.frames_failed,
