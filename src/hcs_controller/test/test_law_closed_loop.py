@@ -38,3 +38,19 @@ def test_setpoint_step_with_default_gains(name):
     assert c['overshoot_raw'][0] < 0.02
     assert c['steady_state_error'][0] < 0.01
     assert c['settling_time_s'][0] < 10.0
+
+
+def test_deck_range_feedforward_beats_the_pid_alone_and_the_mru_feedforward():
+    """paper_case1 (the supply vessel's deck moves more than the crane tip): feeding
+    forward the tip-to-deck rate of the range sensor removes most of what the PID alone
+    leaves; the MRU-only feedforward (tip motion alone) makes it worse."""
+    sc = load_scenario('paper_case1')
+    ratio = {}
+    for label, st in (('pid', {'feedforward_enabled': False}),
+                      ('range', {'feedforward_enabled': True, 'feedforward_source': 'deck_range'}),
+                      ('mru', {'feedforward_enabled': True, 'feedforward_source': 'mru'})):
+        ratio[label] = float(evaluate(sc, st, duration_s=DURATION_S, step_response=False)
+                             ['compensation_ratio'][0])
+    print(ratio)
+    assert ratio['range'] >= 0.98
+    assert ratio['range'] > ratio['pid'] > ratio['mru']
