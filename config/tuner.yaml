@@ -67,6 +67,7 @@ tuner:
     max_overshoot: 0.02              # paper: overshoot < 2 %
     max_saturation_fraction: 0.05
     growth_limit: 1.5
+    growth_floor_mps: 0.005          # last-quarter RMS error below this is compensated, not growth
     # --- sea-state estimate from the MRU heave
     sea_window_s: 60.0
     sea_min_window_s: 20.0

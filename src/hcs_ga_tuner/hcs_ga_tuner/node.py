@@ -76,6 +76,8 @@ SPECS = [
     ParamSpec('max_saturation_fraction', 'double', 'acceptance: share of the window with |u| >= 0.999',
               0.0, 1.0),
     ParamSpec('growth_limit', 'double', 'acceptance: RMS error last/second quarter (stability)', 1.0, 100.0),
+    ParamSpec('growth_floor_mps', 'double',
+              'acceptance: an RMS error below this in the last quarter is not growth', 0.0, 1.0),
     ParamSpec('sea_window_s', 'double', 'sliding window of the sea-state estimate [s]', 1.0, 3600.0),
     ParamSpec('sea_min_window_s', 'double', 'data needed before the first estimate [s]', 1.0, 3600.0),
     ParamSpec('sea_min_freq_radps', 'double', 'lowest wave frequency considered [rad/s]', 0.01, 10.0),
@@ -154,7 +156,8 @@ class TunerNode(Node):
             rerun_period_s=p['rerun_period_s'])
         self.weights = ObjectiveWeights(p['weight_abs_error'], p['weight_abs_error_rate'], p['weight_iae'],
                                         p['weight_overshoot'])
-        self.limits = AcceptanceLimits(p['max_overshoot'], p['max_saturation_fraction'], p['growth_limit'])
+        self.limits = AcceptanceLimits(p['max_overshoot'], p['max_saturation_fraction'], p['growth_limit'],
+                                       p['growth_floor_mps'])
         self.estimator = SeaStateEstimator(p['sea_window_s'], p['sea_min_window_s'], p['sea_min_freq_radps'],
                                            p['sea_max_freq_radps'])
         if evaluator_factory is None:

@@ -26,7 +26,7 @@ A candidate whose simulation goes non-finite scores +inf.
 
 Acceptance is what the tuner checks before it pushes gains: stable on the model
 (finite, and the RMS error of the last quarter of the window is no more than
-``growth_limit`` times that of the second quarter), output within limits (|output|
+``growth_limit`` times that of the second quarter plus ``growth_floor_mps``), output within limits (|output|
 in [-1, 1], saturated |u| >= 0.999 for at most ``max_saturation_fraction`` of the
 window, and the model's load pressure and rope speed below ``limit_margin`` x the
 controller's FAULT limits), and overshoot <= ``max_overshoot`` (paper: < 2 %), where overshoot is
@@ -84,6 +84,10 @@ class AcceptanceLimits:
     max_overshoot: float = 0.02
     max_saturation_fraction: float = 0.05
     growth_limit: float = 1.5
+    # an error that stays this small is compensated, whatever its trend: with the
+    # feedforward on, the residual can be the payload swing's slow vertical beat
+    # (paper_case2: ~2 mm/s), whose quarter-to-quarter ratio says nothing of stability
+    growth_floor_mps: float = 0.005
     max_load_pressure_pa: float = float('inf')
     max_rope_speed_mps: float = float('inf')
     limit_margin: float = 0.9
@@ -92,6 +96,7 @@ class AcceptanceLimits:
         check_float(self.max_overshoot, 'acceptance.max_overshoot', SOURCE, 0.0)
         check_float(self.max_saturation_fraction, 'acceptance.max_saturation_fraction', SOURCE, 0.0, 1.0)
         check_float(self.growth_limit, 'acceptance.growth_limit', SOURCE, 1.0)
+        check_float(self.growth_floor_mps, 'acceptance.growth_floor_mps', SOURCE, 0.0)
         check_float(self.limit_margin, 'acceptance.limit_margin', SOURCE, 0.0, 1.0, lo_exclusive=True)
         for k in ('max_load_pressure_pa', 'max_rope_speed_mps'):
             v = getattr(self, k)
@@ -202,7 +207,7 @@ def score_arrays(t_s, setpoint, response, compensating, output, weights: Objecti
     q2, q4 = e[:, m // 4:m // 2], e[:, 3 * m // 4:]
     rms2 = np.sqrt(np.mean(q2 * q2, axis=1))
     rms4 = np.sqrt(np.mean(q4 * q4, axis=1))
-    stable = finite & (rms4 <= limits.growth_limit * rms2 + 1e-6)
+    stable = finite & (rms4 <= limits.growth_limit * rms2 + max(limits.growth_floor_mps, 1e-6))
     with np.errstate(invalid='ignore', divide='ignore'):
         growth = np.where(finite, rms4 / np.maximum(rms2, 1e-12), np.inf)
     sat = np.mean(np.abs(uw) >= 0.999, axis=1)
@@ -226,7 +231,8 @@ def score_arrays(t_s, setpoint, response, compensating, output, weights: Objecti
     # load pressure / rope speed beyond limit_margin x the FAULT limit (relative)
     with np.errstate(invalid='ignore', divide='ignore'):
         u_peak = np.abs(uw).max(axis=1)
-        viol = (np.maximum(growth / limits.growth_limit - 1.0, 0.0)
+        grown = (rms4 - limits.growth_floor_mps) / np.maximum(limits.growth_limit * rms2, 1e-12)
+        viol = (np.maximum(np.where(finite, grown, np.inf) - 1.0, 0.0)
                 + (np.maximum(os_frac - limits.max_overshoot, 0.0) if check_overshoot else 0.0)
                 + np.maximum(sat - limits.max_saturation_fraction, 0.0)
                 + np.maximum(u_peak - 1.0, 0.0)

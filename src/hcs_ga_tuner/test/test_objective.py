@@ -178,3 +178,19 @@ def test_delayed_law_shifts_the_command_by_whole_periods():
     d.reset()
     out = [d.step({}, 0.005, 'COMPENSATING')[0] for _ in range(6)]
     assert out == [0.0, 0.0, 0.0, 1.0, 2.0, 3.0]
+
+
+def test_a_small_residual_is_not_growth_but_a_growing_error_is():
+    sp, y, comp, u = arrays(zetas=(0.9, 0.9, 0.9))
+    y = y.copy()
+    ramp = np.clip((T - 5.0) / 35.0, 0.0, 1.0)
+    y[0] += 0.002 * ramp * np.sin(1.2 * T) * comp     # a swing beat growing to 2 mm/s
+    y[1] += 0.05 * ramp * np.sin(1.2 * T) * comp      # the same shape at 5 cm/s
+    lim = AcceptanceLimits(growth_floor_mps=0.005)
+    s = score_arrays(T, sp, y, comp, u, ObjectiveWeights(), lim)
+    assert s.stable.tolist() == [True, False, True]
+    assert s.violation[0] == 0.0 and s.violation[1] > 0.0
+    strict = score_arrays(T, sp, y, comp, u, ObjectiveWeights(), AcceptanceLimits(growth_floor_mps=0.0))
+    assert not strict.stable[0]                        # without the floor the beat counts
+    with pytest.raises(ConfigError, match='growth_floor_mps'):
+        AcceptanceLimits(growth_floor_mps=-1.0)
