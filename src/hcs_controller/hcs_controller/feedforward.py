@@ -49,17 +49,18 @@ SOURCES = ('mru', 'deck_range')
 
 def tip_deck_vz_mps(sensors: dict, lever_x_m: float, lever_y_m: float, source: str) -> tuple:
     """(velocity the feedforward cancels, number of elements that fell back to the MRU)."""
-    vz_tip = crane_tip_vz_mps(sensors, lever_x_m, lever_y_m)
-    if source != 'deck_range':
-        return vz_tip, 0
-    rate = sensors.get('tip_deck_rate_mps')
-    if rate is None:
+    if source == 'deck_range':
+        rate = sensors.get('tip_deck_rate_mps')
+        if rate is not None:
+            rate = np.asarray(rate, dtype=float)
+            if np.isfinite(rate.sum()):          # every element valid: the MRU is not needed
+                return rate, 0
+            ok = np.isfinite(rate)
+            vz_tip = crane_tip_vz_mps(sensors, lever_x_m, lever_y_m)
+            return np.where(ok, rate, vz_tip), int(np.size(ok) - np.count_nonzero(ok))
+        vz_tip = crane_tip_vz_mps(sensors, lever_x_m, lever_y_m)
         return vz_tip, int(np.size(vz_tip))
-    rate = np.asarray(rate, dtype=float)
-    ok = np.isfinite(rate)
-    if ok.all():
-        return rate, 0
-    return np.where(ok, rate, vz_tip), int(np.size(ok) - np.count_nonzero(ok))
+    return crane_tip_vz_mps(sensors, lever_x_m, lever_y_m), 0
 
 
 class Feedforward:
