@@ -12,7 +12,7 @@ sea realisations (seeds) for every variant:
            sees both vessels' motion)
   pid_ff_mru  the same with the crane-tip feedforward from the MRU rates only
            (feedforward_source: mru, the issue's eq. 4-5 feedforward)
-  ga       GA-tuned gains, feedforward off (as pid): --ga-gains FILE or
+  ga       GA-tuned gains (feedforward as in the GA bench's model, else off): --ga-gains FILE or
            runs/bench/control_ga_gains.json (JSON {scenario: [kp, ki, kd]} or
            {scenario: {"kp":..,"ki":..,"kd":..}}, optionally "*" for all scenarios);
            without either, the improved GA's best accepted gains of the last
@@ -74,6 +74,7 @@ def summarise(fig: dict) -> dict:
 
 
 GA_BENCH = ROOT / 'runs' / 'bench' / 'ga.json'
+GA_FEEDFORWARD = [False]   # the GA row runs the feedforward as the GA bench's model had it
 
 
 def ga_bench_gains(path: Path = GA_BENCH) -> tuple[dict, str]:
@@ -82,9 +83,11 @@ def ga_bench_gains(path: Path = GA_BENCH) -> tuple[dict, str]:
     if not path.is_file():
         return {}, f'no GA gains ({path} not found: run ./scripts/bench.sh ga)'
     try:
-        runs = json.loads(path.read_text())['pid']['scenarios']
+        doc = json.loads(path.read_text())
+        runs = doc['pid']['scenarios']
     except (KeyError, ValueError) as exc:
         return {}, f'no GA gains ({path}: {exc!r})'
+    GA_FEEDFORWARD[0] = bool(doc.get('meta', {}).get('law_feedforward', {}).get('enabled', False))
     out = {}
     for name, entry in runs.items():
         rows = entry.get('improved') or []
@@ -134,6 +137,7 @@ def main(argv=None) -> int:
         'configured_gains': {'kp': gains[0], 'ki': gains[1], 'kd': gains[2]},
         'configured_feedforward_source': cfg['feedforward_source'],
         'ga_gains_source': ga_source,
+        'ga_feedforward_enabled': GA_FEEDFORWARD[0],
         'definitions': {
             'compensation_ratio': '1 - RMS(rel - setpoint) / RMS(crane_tip_vz - deck_vz), compensating, '
                                   'after SETTLING_TIME_S (hcs_common.metrics)',
@@ -157,7 +161,7 @@ def main(argv=None) -> int:
                     ('pid_ff_mru', {'feedforward_enabled': True, 'feedforward_source': 'mru'}, None)]
         g = ga.get(name, ga.get('*'))
         if g is not None:
-            variants.append(('ga', {'feedforward_enabled': False}, g))
+            variants.append(('ga', {'feedforward_enabled': GA_FEEDFORWARD[0]}, g))
         else:
             entry['ga'] = {'status': 'not available', 'reason': ga_source}
         for label, settings, var_gains in variants:
