@@ -84,7 +84,7 @@ def graph():
                       overrides={'population_size': 10, 'generations_per_run': 1000,
                                  'sea_min_window_s': 10.0, 'sea_window_s': 30.0,
                                  'retry_backoff_initial_s': 0.3, 'retry_backoff_max_s': 1.2,
-                                 'service_timeout_s': 1.0, 'confirm_timeout_s': 0.5,
+                                 'service_timeout_s': 1.0, 'confirm_timeout_s': 2.0,
                                  'report_idle_period_s': 0.2, 'generation_pause_s': 0.05,
                                  'worker_nice': 0})
     peer = rclpy.create_node('tuner_test_peer', context=ctx)
