@@ -47,8 +47,8 @@ def main(argv=None) -> int:
         return 2
     sys.setswitchinterval(gil_s)
     print(f'[hcs] can_server: scheduling {apply_to_process(priority)}', file=sys.stderr, flush=True)
-    from can_remote.__main__ import main as remote_main
-    sys.argv = ['can_remote'] + args
+    from can_remote.__main__ import main as remote_main  # args carry -H 127.0.0.1 (callers)
+    sys.argv = ['can_remote'] + args  # the server binds what -H says: 127.0.0.1 here
     remote_main()
     return 0
 
