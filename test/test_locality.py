@@ -66,3 +66,13 @@ def test_every_script_sources_env_or_sets_localhost():
         if script.name == 'env.sh' or not starts_ros:
             continue
         assert ('scripts/env.sh' in text or 'ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST' in text), script
+
+
+def test_can_server_refuses_a_non_loopback_host_and_defaults_to_loopback():
+    import pytest
+    from hcs_common.can_server import loopback_args, main
+    assert loopback_args(['-p', '1']) == ['-H', '127.0.0.1', '-p', '1']
+    assert loopback_args(['-H', '127.0.0.1', '-p', '1']) == ['-H', '127.0.0.1', '-p', '1']
+    with pytest.raises(ValueError, match='127.0.0.1 only'):
+        loopback_args(['-H', '0.0.0.0'])
+    assert main(['--host', '0.0.0.0', '-p', '1']) == 2     # refused before anything binds

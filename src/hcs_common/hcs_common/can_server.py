@@ -3,7 +3,8 @@
     python -m hcs_common.can_server [--rt-priority N] -H 127.0.0.1 -p PORT -i virtual -c NAME
 
 All other arguments go to python-can-remote unchanged (always give -H 127.0.0.1: the
-bus must not be reachable from off this machine). Two process settings first, from
+bus must not be reachable from off this machine; without -H it adds it, any other host
+is refused with exit 2). Two process settings first, from
 config/can_server.yaml (see the reasons there): the GIL switch interval and the
 SCHED_FIFO priority (hcs_common.realtime; --rt-priority N overrides, 0 = time-shared).
 Clients should open their bus with acceptance filters (CanCodec.acceptance_filters):
@@ -34,9 +35,24 @@ def configured() -> tuple[int, float]:
     return prio, float(gil)
 
 
+def loopback_args(args: list[str]) -> list[str]:
+    """The server's arguments with its host on loopback: -H 127.0.0.1 added when absent
+    (python-can-remote's own default is 0.0.0.0); any other host is a ValueError."""
+    args = list(args)
+    for flag in ('-H', '--host'):
+        if flag in args:
+            i = args.index(flag)
+            host = args[i + 1] if i + 1 < len(args) else ''
+            if host != '127.0.0.1':
+                raise ValueError(f'host {host!r}: the simulation CAN server binds 127.0.0.1 only')
+            return args
+    return ['-H', '127.0.0.1'] + args
+
+
 def main(argv=None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     try:
+        args = loopback_args(args)
         priority, gil_s = configured()
         if '--rt-priority' in args:
             i = args.index('--rt-priority')
