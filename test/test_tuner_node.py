@@ -26,6 +26,8 @@ from hcs_msgs.msg import ControllerStatus, MruMotion, TuningReport  # noqa: E402
 TIMEOUT = 30.0
 OPT = np.array([4.0, 30.0, 0.1])
 POOR = (9.0, 90.0, 0.4)
+LATE_S = 2.05     # 'late' controller: status shows the gains after this (> confirm_timeout_s 2 s,
+                  # < confirm timeout + first retry back-off 0.3 s)
 
 
 class QuadraticModel:
@@ -48,7 +50,7 @@ class FakeController(Node):
         super().__init__('controller', context=context)
         for k, v in zip(('kp', 'ki', 'kd'), POOR):
             self.declare_parameter(k, v)
-        self.behaviour = 'accept'       # accept | reject | lie
+        self.behaviour = 'accept'       # accept | reject | lie | late
         self.mode = 'COMPENSATING'
         self.applied = POOR
         self.requests = []
@@ -60,9 +62,14 @@ class FakeController(Node):
         self.requests.append({p.name: p.value for p in params})
         if self.behaviour == 'reject':
             return SetParametersResult(successful=False, reason='gains locked by the test')
+        vals = {p.name: p.value for p in params}
+        new = tuple(vals.get(k, v) for k, v in zip(('kp', 'ki', 'kd'), self.applied))
         if self.behaviour == 'accept':
-            vals = {p.name: p.value for p in params}
-            self.applied = tuple(vals.get(k, v) for k, v in zip(('kp', 'ki', 'kd'), self.applied))
+            self.applied = new
+        elif self.behaviour == 'late':      # applied, but its status shows it only later
+            t = threading.Timer(LATE_S, lambda: setattr(self, 'applied', new))
+            t.daemon = True
+            t.start()
         return SetParametersResult(successful=True)
 
     def _status(self):
@@ -168,6 +175,26 @@ def test_reports_waiting_then_absent_controller_then_rejected_then_applied(graph
     assert j[0] < 0.95 * j[1]
     wait_for(lambda: reports[-1].active_kp == pytest.approx(ctl.applied[0]), TIMEOUT, what='active gains')
     assert applied.reason.startswith('pushed')
+
+
+def test_a_late_confirmation_is_counted_as_applied(graph):
+    """The controller applies the gains but its status shows them only after the
+    confirmation timeout: the push is reported unconfirmed, then counted as applied
+    (normally by the late confirmation itself; should the retry come first, by the
+    retry's confirmation), and the back-off resets."""
+    reports, tuner = graph['reports'], graph['tuner']
+    ctl = FakeController(graph['ctx'])
+    ctl.behaviour = 'late'
+    graph['controller'] = ctl
+    graph['ex'].add_node(ctl)
+    feed_sea(graph['mru'])
+    wait_for(lambda: any('still shows' in x.reason for x in reports), TIMEOUT, what='confirmation timeout')
+    wait_for(lambda: any(x.applied for x in reports), TIMEOUT, what='late confirmation')
+    applied = [x for x in reports if x.applied][0]
+    print('applied:', applied.reason, '| confirmed late:', tuner.pushes_confirmed_late)
+    assert tuner.pushes_ok >= 1 and ctl.applied != POOR
+    assert tuner.backoff.failures == 0
+    assert tuner.pushes_confirmed_late == 1 or applied.reason.startswith('pushed')
 
 
 def test_no_push_outside_compensating(graph):

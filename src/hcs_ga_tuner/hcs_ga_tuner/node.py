@@ -122,6 +122,10 @@ def yaml_overrides(params_file, overrides: dict | None = None) -> list:
     return [Parameter(k, value=v) for k, v in values.items()]
 
 
+def _same_gains(a, b) -> bool:
+    return all(math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-9) for x, y in zip(a, b))
+
+
 class TunerNode(Node):
     """``params_file``/``overrides``/``context`` serve in-process use (tests); the
     executable takes its parameters from --ros-args. ``evaluator_factory`` replaces
@@ -178,6 +182,11 @@ class TunerNode(Node):
         self._status_seen = threading.Condition(self._lock)
         self.pushes_ok = 0
         self.pushes_failed = 0
+        # a push the controller accepted but whose status showed it only after
+        # confirm_timeout_s: counted (and reported applied) when the status shows it
+        self.pushes_confirmed_late = 0
+        self._unconfirmed = None
+        self._late_confirmed = None
         self.last_reason = 'collecting sea-state window'
         self.last_push_reason = ''
         self.last_report: TuningReport | None = None
@@ -223,6 +232,9 @@ class TunerNode(Node):
     def _on_status(self, msg: ControllerStatus):
         with self._lock:
             self._active = (msg.kp, msg.ki, msg.kd)
+            u = self._unconfirmed
+            if u is not None and _same_gains(self._active, u):
+                self._late_confirmed, self._unconfirmed = u, None
             self._mode = msg.mode
             self._gains_revision = msg.gains_revision
             self._status_seen.notify_all()
@@ -290,6 +302,17 @@ class TunerNode(Node):
     def _maybe_push(self):
         with self._lock:
             mode = self._mode
+            late, self._late_confirmed = self._late_confirmed, None
+        if late is not None:
+            self.pushes_ok += 1
+            self.pushes_confirmed_late += 1
+            self.backoff.success()
+            self.tuner.set_active(late)
+            why = (f'pushed kp={late[0]:.4g} ki={late[1]:.4g} kd={late[2]:.4g} (its status came after '
+                   f'the {self.p["confirm_timeout_s"]:g} s confirmation timeout)')
+            self.get_logger().info(why)
+            self.last_push_reason = self.last_reason = why
+            return True, why
         gains, why = self.tuner.proposal(mode)
         if gains is None:
             self.last_reason = why
@@ -337,11 +360,12 @@ class TunerNode(Node):
         with self._lock:
             while True:
                 a = self._active
-                if a is not None and all(math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-9)
-                                         for x, y in zip(a, (kp, ki, kd))):
+                if a is not None and _same_gains(a, (kp, ki, kd)):
+                    self._unconfirmed = self._late_confirmed = None   # counted here, once
                     return True, f'pushed kp={kp:.4g} ki={ki:.4g} kd={kd:.4g}'
                 left = deadline - time.monotonic()
                 if left <= 0:
+                    self._unconfirmed = (kp, ki, kd)
                     return False, ('controller accepted the parameters but its status still shows '
                                    f'kp={a[0] if a else math.nan:.4g} ki={a[1] if a else math.nan:.4g} '
                                    f'kd={a[2] if a else math.nan:.4g}')
@@ -408,6 +432,7 @@ class TunerNode(Node):
             'active_objective': self.tuner.active_objective,
             'pushes_ok': self.pushes_ok,
             'pushes_failed': self.pushes_failed,
+            'pushes_confirmed_late': self.pushes_confirmed_late,
             'retry_delay_s': self.backoff.delay_s,
             'sea_samples_rejected': self.estimator.rejected,
         })]
