@@ -160,8 +160,8 @@ def _garbage(rng: random.Random, n: int) -> list[can.Message]:
 def test_garbage_frames_are_counted_and_publishing_continues(rig):
     def rejected(node):
         return rig.probe.diag_int(node, 'rejected_total')
-    Probe.wait(lambda: rejected('winch_sensor_driver: CAN') >= 0 and rejected('mru_driver: CAN') >= 0,
-               10.0, 'driver diagnostics')
+    nodes = ('winch_sensor_driver', 'mru_driver', 'servo_driver')
+    Probe.wait(lambda: all(rejected(f'{n}: CAN') >= 0 for n in nodes), 10.0, 'driver diagnostics')
     before = {n: rejected(f'{n}: CAN') for n in ('winch_sensor_driver', 'mru_driver', 'servo_driver')}
     n = 1000
     for msg in _garbage(random.Random(4), n):
