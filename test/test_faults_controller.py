@@ -28,6 +28,8 @@ pytest.importorskip('hcs_controller.nodes.controller_node')
 from hcs_controller.nodes.probe import Probe  # noqa: E402
 
 CODEC = CanCodec()
+# the emulated devices stand for hardware: SCHED_FIFO below the control path (as plant_sim)
+DEVICE_PRIORITY = 40
 BOUND_S = 2.0
 SAFE = {MODE_ENUM['HOLD'], MODE_ENUM['FAULT'], MODE_ENUM['STOP']}
 DRIVERS = ('mru_driver', 'winch_sensor_driver', 'servo_driver')
@@ -65,10 +67,14 @@ class Rig:
 
     def open_can(self):
         url = self.graph.can.url
-        self.devices = DeviceEmulator(can.Bus(interface='remote', channel=url))
+        # acceptance filters: the server forwards these clients only what they read
+        # (the devices nothing, the recorder SERVO_CMD)
+        self.devices = DeviceEmulator(can.Bus(interface='remote', channel=url,
+                                              can_filters=CODEC.acceptance_filters(())))
         self.devices.set('WINCH_RELVEL', RelVel_Velocity=0.0)
-        self.recorder = FrameRecorder(can.Bus(interface='remote', channel=url)).start()
-        self.devices.start(RATES)
+        self.recorder = FrameRecorder(can.Bus(interface='remote', channel=url,
+                                              can_filters=CODEC.acceptance_filters(('SERVO_CMD',)))).start()
+        self.devices.start(RATES, rt_priority=DEVICE_PRIORITY)
 
     def close_can(self):
         self.devices.stop()

@@ -26,6 +26,8 @@ rclpy = pytest.importorskip('rclpy')
 from hcs_controller.nodes.probe import Probe  # noqa: E402
 
 CODEC = CanCodec()
+# the emulated devices stand for hardware: SCHED_FIFO below the control path (as plant_sim)
+DEVICE_PRIORITY = 40
 BOUND_S = 2.0  # generous: a loaded 2-core machine; timing figures go to the benchmark
 
 
@@ -43,11 +45,15 @@ class Rig:
 
     def open_can(self):
         url = self.graph.can.url
-        self.devices = DeviceEmulator(can.Bus(interface='remote', channel=url))
-        self.recorder = FrameRecorder(can.Bus(interface='remote', channel=url)).start()
+        # acceptance filters: the server forwards these clients only what they read
+        # (the devices nothing, the recorder SERVO_CMD)
+        self.devices = DeviceEmulator(can.Bus(interface='remote', channel=url,
+                                              can_filters=CODEC.acceptance_filters(())))
+        self.recorder = FrameRecorder(can.Bus(interface='remote', channel=url,
+                                              can_filters=CODEC.acceptance_filters(('SERVO_CMD',)))).start()
         self.devices.start({'MRU_HEAVE': 100, 'MRU_ATTITUDE': 100, 'MRU_RATES': 100,
                             'WINCH_RELVEL': 100, 'WINCH_ENCODER': 100, 'WINCH_PRESSURE': 100,
-                            'ESTOP': 10})
+                            'ESTOP': 10}, rt_priority=DEVICE_PRIORITY)
 
     def close_can(self):
         self.devices.stop()

@@ -10,6 +10,7 @@ frame) with its receive time. Times are time.monotonic() seconds.
 """
 from __future__ import annotations
 
+import os
 import threading
 import time
 from collections import deque
@@ -85,14 +86,24 @@ class DeviceEmulator:
             self.last_error = repr(exc)
             return False
 
-    def start(self, rates_hz: dict | None = None, duration_s: float | None = None):
+    def start(self, rates_hz: dict | None = None, duration_s: float | None = None,
+              rt_priority: int = 0):
+        """rt_priority > 0: the sending thread runs SCHED_FIFO at it (the devices stand for
+        hardware, which sends on time whatever the host does; the control path under test
+        runs SCHED_FIFO and would otherwise delay them). Refused: time-shared."""
         rates = dict(DEVICE_RATES_HZ if rates_hz is None else rates_hz)
+        self._rt_priority = int(rt_priority)
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, args=(rates, duration_s),
                                         name='can-devices', daemon=True)
         self._thread.start()
 
     def _run(self, rates: dict, duration_s):
+        if self._rt_priority > 0:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._rt_priority))  # this thread
+            except OSError:
+                pass
         t0 = time.monotonic()
         nxt = {n: t0 for n in rates}
         periods = {n: 1.0 / r for n, r in rates.items()}
