@@ -180,16 +180,23 @@ def test_reports_waiting_then_absent_controller_then_rejected_then_applied(graph
     assert applied.reason.startswith('pushed')
 
 
+def attach_controller(graph, **attrs) -> FakeController:
+    """A FakeController with `attrs` set (behaviour, mode), spun by the graph's executor."""
+    ctl = FakeController(graph['ctx'])
+    for k, v in attrs.items():
+        setattr(ctl, k, v)
+    graph['controller'] = ctl
+    graph['ex'].add_node(ctl)
+    return ctl
+
+
 def test_a_late_confirmation_is_counted_as_applied(graph):
     """The controller applies the gains but its status shows them only after the
     confirmation timeout: the push is reported unconfirmed, then counted as applied
     (normally by the late confirmation itself; should the retry come first, by the
     retry's confirmation)."""
     reports, tuner = graph['reports'], graph['tuner']
-    ctl = FakeController(graph['ctx'])
-    ctl.behaviour = 'late'
-    graph['controller'] = ctl
-    graph['ex'].add_node(ctl)
+    ctl = attach_controller(graph, behaviour='late')
     feed_sea(graph['mru'])
     wait_for(lambda: any('still shows' in x.reason for x in reports), TIMEOUT, what='confirmation timeout')
     wait_for(lambda: any(x.applied for x in reports), TIMEOUT, what='late confirmation')
@@ -203,10 +210,7 @@ def test_a_late_confirmation_is_counted_as_applied(graph):
 
 def test_no_push_outside_compensating(graph):
     reports, tuner = graph['reports'], graph['tuner']
-    ctl = FakeController(graph['ctx'])
-    ctl.mode = 'ARMED'
-    graph['controller'] = ctl
-    graph['ex'].add_node(ctl)
+    ctl = attach_controller(graph, mode='ARMED')
     feed_sea(graph['mru'])
     wait_for(lambda: sum('COMPENSATING' in x.reason for x in reports) >= 3, TIMEOUT,
              what='reports holding the push')

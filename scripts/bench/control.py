@@ -74,20 +74,20 @@ def summarise(fig: dict) -> dict:
 
 
 GA_BENCH = ROOT / 'runs' / 'bench' / 'ga.json'
-GA_FEEDFORWARD = [False]   # the GA row runs the feedforward as the GA bench's model had it
 
 
-def ga_bench_gains(path: Path = GA_BENCH) -> tuple[dict, str]:
+def ga_bench_gains(path: Path = GA_BENCH) -> tuple[dict, str, bool]:
     """The improved GA's gains from `./scripts/bench.sh ga` (its `pid` section): per
-    scenario, the accepted run with the lowest objective (same model as the tuner)."""
+    scenario, the accepted run with the lowest objective (same model as the tuner), and
+    whether that model had the feedforward on (the GA row runs it the same way)."""
     if not path.is_file():
-        return {}, f'no GA gains ({path} not found: run ./scripts/bench.sh ga)'
+        return {}, f'no GA gains ({path} not found: run ./scripts/bench.sh ga)', False
     try:
         doc = json.loads(path.read_text())
         runs = doc['pid']['scenarios']
     except (KeyError, ValueError) as exc:
-        return {}, f'no GA gains ({path}: {exc!r})'
-    GA_FEEDFORWARD[0] = bool(doc.get('meta', {}).get('law_feedforward', {}).get('enabled', False))
+        return {}, f'no GA gains ({path}: {exc!r})', False
+    feedforward = bool(doc.get('meta', {}).get('law_feedforward', {}).get('enabled', False))
     out = {}
     for name, entry in runs.items():
         rows = entry.get('improved') or []
@@ -96,15 +96,17 @@ def ga_bench_gains(path: Path = GA_BENCH) -> tuple[dict, str]:
         if ok:
             best = min(ok, key=lambda r: r['objective'])
             out[name] = [float(best['kp']), float(best['ki']), float(best['kd'])]
-    return out, f'{path.relative_to(ROOT)} (pid section: improved GA, best accepted run per scenario)'
+    return (out, f'{path.relative_to(ROOT)} (pid section: improved GA, best accepted run per scenario)',
+            feedforward)
 
 
-def load_ga_gains(path: Path | None) -> tuple[dict, str]:
+def load_ga_gains(path: Path | None) -> tuple[dict, str, bool]:
+    """(gains per scenario, where they came from, feedforward on for the GA row)."""
     p = path or GA_DEFAULT
     if not p.is_file():
         if path is None:
             return ga_bench_gains()
-        return {}, f'no GA gains ({p} not found; the tuner fills it)'
+        return {}, f'no GA gains ({p} not found; the tuner fills it)', False
     data = json.loads(p.read_text())
     out = {}
     for name, g in data.items():
@@ -114,7 +116,7 @@ def load_ga_gains(path: Path | None) -> tuple[dict, str]:
         if len(g) != 3 or not all(math.isfinite(x) and x >= 0 for x in g):
             raise SystemExit(f'{p}: {name}: expected three finite gains >= 0, got {g}')
         out[name] = g
-    return out, str(p)
+    return out, str(p), False
 
 
 def main(argv=None) -> int:
@@ -129,7 +131,7 @@ def main(argv=None) -> int:
         a.seeds, a.duration = [0], a.duration or 60.0
     cfg = settings_from_yaml()
     gains = [cfg['kp'], cfg['ki'], cfg['kd']]
-    ga, ga_source = load_ga_gains(a.ga_gains)
+    ga, ga_source, ga_feedforward = load_ga_gains(a.ga_gains)
     result = {
         'generated_utc': _dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds'),
         'seeds': a.seeds,
@@ -137,7 +139,7 @@ def main(argv=None) -> int:
         'configured_gains': {'kp': gains[0], 'ki': gains[1], 'kd': gains[2]},
         'configured_feedforward_source': cfg['feedforward_source'],
         'ga_gains_source': ga_source,
-        'ga_feedforward_enabled': GA_FEEDFORWARD[0],
+        'ga_feedforward_enabled': ga_feedforward,
         'definitions': {
             'compensation_ratio': '1 - RMS(rel - setpoint) / RMS(crane_tip_vz - deck_vz), compensating, '
                                   'after SETTLING_TIME_S (hcs_common.metrics)',
@@ -161,7 +163,7 @@ def main(argv=None) -> int:
                     ('pid_ff_mru', {'feedforward_enabled': True, 'feedforward_source': 'mru'}, None)]
         g = ga.get(name, ga.get('*'))
         if g is not None:
-            variants.append(('ga', {'feedforward_enabled': GA_FEEDFORWARD[0]}, g))
+            variants.append(('ga', {'feedforward_enabled': ga_feedforward}, g))
         else:
             entry['ga'] = {'status': 'not available', 'reason': ga_source}
         for label, settings, var_gains in variants:
