@@ -10,3 +10,8 @@ realtime_priority: 50
 # GIL switch interval of the server process (Python's default: 5 ms). The server runs two
 # threads per client; a frame whose thread waits for the GIL waits up to this per hop.
 gil_switch_interval_s: 0.0002
+# The bus python-can-remote's server opens for each connected client: filtered_virtual
+# (hcs_common.can_filtered_virtual) queues a frame only for the clients whose acceptance
+# filters take it; python-can's plain `virtual` queues every frame for every client and
+# wakes each client's server thread to drop most of them.
+bus_interface: filtered_virtual

@@ -136,7 +136,7 @@ echo "demo.sh: scenario=$SCENARIO duration=${DURATION}s out=$OUT tuner=$TUNER co
 echo "demo.sh: ROS_DOMAIN_ID=$ROS_DOMAIN_ID, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE, CAN $CAN_URL"
 
 # python-can-remote behind hcs_common.can_server (GIL interval, SCHED_FIFO), on 127.0.0.1 only
-start can_server python -m hcs_common.can_server -i virtual -c "hcs$CAN_PORT" -H 127.0.0.1 -p "$CAN_PORT"
+start can_server python -m hcs_common.can_server -c "hcs$CAN_PORT" -H 127.0.0.1 -p "$CAN_PORT"
 for _ in $(seq 1 100); do
   python - "$CAN_PORT" <<'EOF' && break
 import socket, sys

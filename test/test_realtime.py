@@ -48,6 +48,19 @@ def test_can_server_priority_can_be_overridden(tmp_path):
         assert thread_policies(can.pid) == {('SCHED_OTHER', 0)}
 
 
+def test_freeze_heap_exempts_the_start_up_heap_from_the_collector():
+    import gc
+    try:
+        n = realtime.freeze_heap()
+        assert n == gc.get_freeze_count() and n > 1000   # pytest + numpy + rclpy imported
+        garbage = []
+        garbage.append(garbage)                          # a cycle made after the freeze
+        del garbage
+        assert gc.collect() >= 1                         # still collected
+    finally:
+        gc.unfreeze()
+
+
 def test_priority_is_validated():
     with pytest.raises(ValueError, match='0..99'):
         realtime.check_priority(100)

@@ -39,6 +39,7 @@ Writes runs/bench/loop.json and prints a table.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import os
 import platform
@@ -50,6 +51,7 @@ from pathlib import Path
 import can
 import numpy as np
 
+from hcs_common.can_bus import no_delay
 from hcs_common.can_codec import CanCodec
 from hcs_common.graph import Graph, repo_root
 from hcs_controller.drivers.device_sim import DeviceEmulator, FrameRecorder
@@ -66,10 +68,11 @@ TARGETS = {'200': {'separate_p99_ms': 2.0, 'single_process_p99_ms': 1.0, 'missed
 
 ECHO = r'''
 import sys, can
+from hcs_common.can_bus import no_delay
 from hcs_common.realtime import apply_to_process
 apply_to_process(int(sys.argv[2]))
-bus = can.Bus(interface='remote', channel=sys.argv[1],
-              can_filters=[{'can_id': 0x7F0, 'can_mask': 0x7FF, 'extended': False}])
+bus = no_delay(can.Bus(interface='remote', channel=sys.argv[1],
+                       can_filters=[{'can_id': 0x7F0, 'can_mask': 0x7FF, 'extended': False}]))
 while True:
     m = bus.recv(1.0)
     if m is not None and m.arbitration_id == 0x7F0 and not m.is_extended_id:
@@ -105,6 +108,8 @@ def controller_params(rate_hz: float) -> dict:
     return {'loop_rate_hz': float(rate_hz), 'kp': 1.0, 'ki': 0.0, 'kd': 0.0,
             'antiwindup': 'none', 'max_output_step': 2.0, 'setpoint_mps': 0.0,
             'setpoint_ramp_mps2': 100.0, 'feedforward_enabled': False,
+            # one spool gain both ways (no valve-gain inverse): the command stays -measurement
+            'spool_hoist_speed_mps': 0.0, 'spool_payout_speed_mps': 0.0,
             'mru_timeout_s': WATCHDOG_S, 'sensor_timeout_s': WATCHDOG_S}
 
 
@@ -147,11 +152,11 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
         codec = CanCodec()
         # each client's acceptance filters make the server forward it only what it reads
         # (the devices read nothing; the drivers filter by config/*.yaml)
-        devices = DeviceEmulator(can.Bus(interface='remote', channel=url,
-                                         can_filters=codec.acceptance_filters(())), codec)
+        devices = DeviceEmulator(no_delay(can.Bus(interface='remote', channel=url,
+                                                  can_filters=codec.acceptance_filters(()))), codec)
         devices.generators['WINCH_RELVEL'] = lambda seq: {'RelVel_Velocity': code_value(seq)}
-        recorder = FrameRecorder(can.Bus(interface='remote', channel=url,
-                                         can_filters=codec.acceptance_filters(('SERVO_CMD',))),
+        recorder = FrameRecorder(no_delay(can.Bus(interface='remote', channel=url,
+                                                  can_filters=codec.acceptance_filters(('SERVO_CMD',)))),
                                  ('SERVO_CMD',), codec)
         sent: list[tuple[float, int]] = []
         lock = threading.Lock()
@@ -211,8 +216,8 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
         missed1, td1 = fresh_diag(t1)
         # --- baseline: raw round trip on the same bus, graph and device traffic still on
         echo = g.start_python('can_echo', ['-c', ECHO, url, str(HARNESS_PRIORITY)])
-        rtt_bus = can.Bus(interface='remote', channel=url,
-                          can_filters=[{'can_id': ECHO_ID_BACK, 'can_mask': 0x7FF, 'extended': False}])
+        rtt_bus = no_delay(can.Bus(interface='remote', channel=url,
+                                   can_filters=[{'can_id': ECHO_ID_BACK, 'can_mask': 0x7FF, 'extended': False}]))
 
         def echo_ready():
             rtt_bus.send(can.Message(arbitration_id=ECHO_ID_OUT, is_extended_id=False, data=b'ping'))
@@ -303,6 +308,12 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
 
 def main(argv=None) -> int:
     sys.setswitchinterval(0.0002)  # this process times frames from several threads
+    # This process stands for the devices and the bus analyser: its own collector must
+    # not pause the frames it sends and stamps. The lists of sent and received frames
+    # grow all run long and a full collection walks them all (tens of ms near the end
+    # of a 60 s case), so the collector is off while a case runs (run_one) and the
+    # start-up heap is frozen; nothing here makes reference cycles worth collecting.
+    gc.freeze()
     from hcs_common.realtime import apply_to_process
     harness_sched = apply_to_process(HARNESS_PRIORITY)
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
@@ -320,6 +331,7 @@ def main(argv=None) -> int:
         for rate in a.rates:
             key = str(int(rate))
             print(f'loop: {topo} at {rate:g} Hz for {a.duration:g} s ...', flush=True)
+            gc.disable()
             try:
                 results.setdefault(topo, {})[key] = run_one(topo, rate, a.duration, rtt_s)
             except Exception as exc:  # noqa: BLE001 - report the case, keep the others
@@ -328,6 +340,9 @@ def main(argv=None) -> int:
                     'error': repr(exc), 'p50_ms': None, 'p99_ms': None, 'max_ms': None, 'n': 0,
                     'missed': None, 'unanswered': None,
                     'baseline_can_rtt': {'p50_ms': None, 'p99_ms': None, 'max_ms': None, 'n': 0}}
+            finally:
+                gc.enable()
+                gc.collect()
     load = os.getloadavg()
     doc = {
         'benchmark': 'loop',

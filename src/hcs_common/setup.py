@@ -14,6 +14,9 @@ setup(
     zip_safe=True,
     description='Shared ROS-free cores of hcs: CAN codec over the DBC, metrics, config validation, ROS helpers.',
     license='Apache-2.0',
-    entry_points={'console_scripts': [
-    ]},
+    entry_points={
+        'console_scripts': [],
+        # python-can's interface plugins: the simulation CAN server's per-client bus
+        'can.interface': ['filtered_virtual = hcs_common.can_filtered_virtual:FilteredVirtualBus'],
+    },
 )

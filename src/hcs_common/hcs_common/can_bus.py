@@ -9,6 +9,7 @@ without the node restarting (back-off between attempts).
 """
 from __future__ import annotations
 
+import socket
 import threading
 import time
 
@@ -33,7 +34,18 @@ def open_bus(interface: str, channel: str, bitrate: int = 0, **kwargs) -> can.Bu
         kw['bitrate'] = int(bitrate)
     if interface == 'virtual':
         kw.setdefault('receive_own_messages', False)
-    return can.Bus(interface=interface, channel=channel, **kw)
+    return no_delay(can.Bus(interface=interface, channel=channel, **kw))
+
+
+def no_delay(bus: can.BusABC) -> can.BusABC:
+    """Send each frame at once (TCP_NODELAY) on a bus that runs over TCP (python-can-remote:
+    its server sets it on its side, its client does not). With Nagle's algorithm a frame
+    sent while the previous one is not yet acknowledged waits for that ACK, which the
+    peer may delay by up to 40 ms. Other buses are returned unchanged."""
+    sock = getattr(bus, 'socket', None)
+    if isinstance(sock, socket.socket) and sock.type == socket.SOCK_STREAM:
+        sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    return bus
 
 
 class SupervisedBus:

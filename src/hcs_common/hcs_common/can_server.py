@@ -1,14 +1,16 @@
 """The simulation's CAN bus across processes: python-can-remote's own server, tuned.
 
-    python -m hcs_common.can_server [--rt-priority N] -H 127.0.0.1 -p PORT -i virtual -c NAME
+    python -m hcs_common.can_server [--rt-priority N] -H 127.0.0.1 -p PORT -c NAME
 
 All other arguments go to python-can-remote unchanged (always give -H 127.0.0.1: the
 bus must not be reachable from off this machine; without -H it adds it, any other host
-is refused with exit 2). Two process settings first, from
-config/can_server.yaml (see the reasons there): the GIL switch interval and the
-SCHED_FIFO priority (hcs_common.realtime; --rt-priority N overrides, 0 = time-shared).
-Clients should open their bus with acceptance filters (CanCodec.acceptance_filters):
-the server then forwards each client only the frames it reads.
+is refused with exit 2). From config/can_server.yaml (see the reasons there): the bus
+each client gets inside the server (`bus_interface`, default `filtered_virtual`:
+hcs_common.can_filtered_virtual; -i on the command line overrides), the GIL switch
+interval and the SCHED_FIFO priority (hcs_common.realtime; --rt-priority N
+overrides, 0 = time-shared). Clients should open their bus with acceptance filters
+(CanCodec.acceptance_filters): the server then queues each client only the frames it
+reads.
 """
 from __future__ import annotations
 
@@ -16,15 +18,21 @@ import sys
 
 from hcs_common import paths
 from hcs_common.config import ConfigError, load_yaml
-from hcs_common.realtime import apply_to_process, check_priority
+from hcs_common.realtime import apply_to_process, check_priority, freeze_heap
 
-def configured() -> tuple[int, float]:
-    """(realtime_priority, gil_switch_interval_s) from config/can_server.yaml."""
+SERVER_BUSES = ('filtered_virtual', 'virtual')  # in-process buses a relay can serve
+
+
+def configured() -> tuple[int, float, str]:
+    """(realtime_priority, gil_switch_interval_s, bus_interface) from config/can_server.yaml."""
     path = paths.config_dir() / 'can_server.yaml'
     doc = load_yaml(path)
-    for key in ('realtime_priority', 'gil_switch_interval_s'):
+    for key in ('realtime_priority', 'gil_switch_interval_s', 'bus_interface'):
         if key not in doc:
             raise ConfigError(str(path), key, 'missing')
+    if doc['bus_interface'] not in SERVER_BUSES:
+        raise ConfigError(str(path), 'bus_interface',
+                          f"expected one of {', '.join(SERVER_BUSES)}, got {doc['bus_interface']!r}")
     try:
         prio = check_priority(doc['realtime_priority'])
     except ValueError as exc:
@@ -32,7 +40,7 @@ def configured() -> tuple[int, float]:
     gil = doc['gil_switch_interval_s']
     if isinstance(gil, bool) or not isinstance(gil, (int, float)) or not 1e-5 <= gil <= 0.1:
         raise ConfigError(str(path), 'gil_switch_interval_s', f'expected 1e-5..0.1 s, got {gil!r}')
-    return prio, float(gil)
+    return prio, float(gil), doc['bus_interface']
 
 
 def loopback_args(args: list[str]) -> list[str]:
@@ -53,7 +61,9 @@ def main(argv=None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     try:
         args = loopback_args(args)
-        priority, gil_s = configured()
+        priority, gil_s, interface = configured()
+        if '-i' not in args and '--interface' not in args:
+            args += ['-i', interface]
         if '--rt-priority' in args:
             i = args.index('--rt-priority')
             priority = check_priority(int(args[i + 1]))
@@ -62,8 +72,9 @@ def main(argv=None) -> int:
         print(f'[hcs] can_server: configuration error: {exc}', file=sys.stderr, flush=True)
         return 2
     sys.setswitchinterval(gil_s)
-    print(f'[hcs] can_server: scheduling {apply_to_process(priority)}', file=sys.stderr, flush=True)
     from can_remote.__main__ import main as remote_main  # args carry -H 127.0.0.1 (callers)
+    freeze_heap()  # a full collection of the start-up heap would hold every frame ~10 ms
+    print(f'[hcs] can_server: scheduling {apply_to_process(priority)}', file=sys.stderr, flush=True)
     sys.argv = ['can_remote'] + args  # the server binds what -H says: 127.0.0.1 here
     remote_main()
     return 0

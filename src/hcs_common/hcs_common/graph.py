@@ -152,7 +152,8 @@ class ManagedProcess:
 
 
 class CanServer(ManagedProcess):
-    """python-can-remote server on 127.0.0.1 serving one virtual channel."""
+    """python-can-remote server on 127.0.0.1 serving one channel (of the bus
+    config/can_server.yaml names)."""
 
     def __init__(self, env: dict, log_path: Path, port: int | None = None,
                  rt_priority: int | None = None):
@@ -161,7 +162,7 @@ class CanServer(ManagedProcess):
         # scheduling from config/can_server.yaml, `rt_priority` overrides), bound to
         # loopback only (-H 127.0.0.1); test_locality checks the listening socket
         argv = [sys.executable, '-m', 'hcs_common.can_server', '-H', '127.0.0.1', '-p', str(self.port),
-                '-i', 'virtual', '-c', f'hcs{self.port}']
+                '-c', f'hcs{self.port}']
         if rt_priority is not None:
             argv += ['--rt-priority', str(int(rt_priority))]
         super().__init__('can_remote', argv, env, log_path)  # host 127.0.0.1

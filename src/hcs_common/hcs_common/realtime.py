@@ -12,6 +12,7 @@ so call it once the node has started its threads (DDS, CAN receive).
 """
 from __future__ import annotations
 
+import gc
 import os
 
 MAX_PRIORITY = 99
@@ -61,3 +62,16 @@ def policy_of(pid: int = 0) -> tuple[str, int]:
              getattr(os, 'SCHED_BATCH', -1): 'SCHED_BATCH', getattr(os, 'SCHED_IDLE', -2): 'SCHED_IDLE'}
     pol = os.sched_getscheduler(pid)
     return names.get(pol, str(pol)), os.sched_getparam(pid).sched_priority
+
+
+def freeze_heap() -> int:
+    """Exempt every object alive now from the cyclic collector (gc.freeze); returns
+    how many. Call once a control-path process has built its nodes: a full (gen 2)
+    collection walks every tracked object, ~45 000 of them after importing rclpy,
+    numpy and cantools, and took 16 ms here -- three control periods at 200 Hz, in
+    whichever thread allocated at the wrong moment. After the freeze a full
+    collection walks only what was allocated since (~0.01 ms); cycles made later are
+    still collected."""
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()

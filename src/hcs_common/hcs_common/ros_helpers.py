@@ -171,11 +171,14 @@ def apply_realtime(nodes) -> str | None:
     """Nodes on the control path carry `realtime_priority` (a declared parameter): the
     process (all its threads, DDS and CAN receive included) gets the highest of them as
     SCHED_FIFO priority (hcs_common.realtime). Each such node gets `realtime_status` for
-    its /diagnostics. Nodes without it (tuner, recorder, plant) stay time-shared."""
-    from hcs_common.realtime import apply_to_process
+    its /diagnostics. Nodes without it (tuner, recorder) stay time-shared. The
+    process's start-up heap is frozen out of the cyclic collector (realtime.freeze_heap:
+    a full collection would otherwise stall the loop for ~16 ms)."""
+    from hcs_common.realtime import apply_to_process, freeze_heap
     rt = [n for n in nodes if getattr(n, 'realtime_priority', None) is not None]
     if not rt:
         return None
+    freeze_heap()
     status = apply_to_process(max(int(n.realtime_priority) for n in rt))
     for n in rt:
         n.realtime_status = status
