@@ -124,15 +124,20 @@ def test_modes_watchdog_and_estop(ros):
     estop_pub = peer.create_publisher(EStop, '/hcs/safety/estop', 10)
     feeding = {'mru': True, 'winch': True}
     stop = threading.Event()
+    fed_stamps_ns = set()
 
     def feed():
+        k = 0
         while not stop.is_set():
             if feeding['mru']:
                 mru_pub.publish(MruMotion(heave_rate_mps=0.1, valid=True))
             if feeding['winch']:
-                winch_pub.publish(WinchState(rope_length_m=20.0, relative_velocity_mps=0.05,
-                                             load_pressure_pa=1.0e7, supply_pressure_pa=2.5e7,
-                                             valid=True))
+                k += 1
+                w = WinchState(rope_length_m=20.0, relative_velocity_mps=0.05,
+                               load_pressure_pa=1.0e7, supply_pressure_pa=2.5e7, valid=True)
+                w.header.stamp.sec, w.header.stamp.nanosec = 1000 + k, 7  # the "receive time"
+                fed_stamps_ns.add((1000 + k) * 10**9 + 7)
+                winch_pub.publish(w)
             time.sleep(0.004)
     th = threading.Thread(target=feed, daemon=True)
     th.start()
@@ -147,6 +152,10 @@ def test_modes_watchdog_and_estop(ros):
         assert res.success and res.mode == 'COMPENSATING', res.message
         wait_for(lambda: any(c.mode == 'COMPENSATING' and c.spool_command != 0 for c in commands),
                  TIMEOUT, what='compensating commands')
+        # each measurement-triggered command names the sample it was computed from (the
+        # servo driver's input-to-output latency); timer/mode-change steps carry 0
+        stamped = {c.measurement_stamp_ns for c in list(commands)} - {0}
+        assert stamped and stamped <= fed_stamps_ns
 
         feeding['mru'] = False  # MRU goes silent -> HOLD, output 0
         wait_for(lambda: node.machine.mode.name == 'HOLD', TIMEOUT, what='HOLD on MRU timeout')

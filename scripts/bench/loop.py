@@ -29,6 +29,10 @@ during the window is re-armed at once and counted (`rearms_after_hold`).
 from its /diagnostics, which carries the same counter, between the first reports
 after the window's start and end) -- the controller counts a period in which no
 measurement-triggered step happened while ARMED/COMPENSATING.
+`stack_input_to_output`: the servo driver's own figure (its /diagnostics at the end of the
+window, over its last 2000 commands): WINCH_RELVEL received in the sensor driver -> the
+SERVO_CMD frame handed to the bus, i.e. the control stack without the bus. On socketcan
+the bus adds the kernel's two hops; here python-can-remote's relay adds its own.
 `baseline_can_rtt`: in the same run, with the graph and the device traffic still
 running, a raw frame round trip on the same bus: this process sends an ID the DBC
 does not use, an echo process (one python-can-remote client, as a driver is) sends
@@ -214,6 +218,11 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
                     pass
         t1 = time.monotonic()
         missed1, td1 = fresh_diag(t1)
+        wait(lambda: probe.diag_times.get('servo_driver: CAN', -1.0) > t1, 10.0, 'servo_driver diag')
+        servo_diag = probe.diag('servo_driver')
+        stack = {k: float(servo_diag.get(f'input_to_output_{k}', 'nan'))   # KeyValue strings
+                 for k in ('p50_ms', 'p99_ms', 'max_ms', 'n')}
+        stack['n'] = int(stack['n']) if stack['n'] == stack['n'] else 0
         # --- baseline: raw round trip on the same bus, graph and device traffic still on
         echo = g.start_python('can_echo', ['-c', ECHO, url, str(HARNESS_PRIORITY)])
         rtt_bus = no_delay(can.Bus(interface='remote', channel=url,
@@ -286,6 +295,7 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
                     'servo_frames': len(all_frames), 'servo_frames_compensating': len(frames),
                     'window_s': round(t1 - t0, 2),
                     'rearms_after_hold': rearms, 'device_send_errors': devices.send_errors,
+                    'stack_input_to_output': stack,
                     'baseline_can_rtt': stats_ms(rtts)})
         return res
     finally:
@@ -360,16 +370,17 @@ def main(argv=None) -> int:
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(doc, indent=2) + '\n')
     hdr = (f"{'topology':<15}{'rate':>6}{'p50 ms':>9}{'p99 ms':>9}{'max ms':>9}{'missed':>8}"
-           f"{'unans.':>8}{'n':>8}{'rtt p50':>9}{'rtt p99':>9}{'rtt max':>9}")
+           f"{'unans.':>8}{'n':>8}{'rtt p50':>9}{'rtt p99':>9}{'rtt max':>9}{'stk p50':>9}{'stk p99':>9}")
     print(hdr)
     print('-' * len(hdr))
     for topo, by_rate in results.items():
         for rate, r in by_rate.items():
             b = r['baseline_can_rtt']
+            k = r.get('stack_input_to_output') or {}
             f = lambda v: f'{v:9.3f}' if v is not None else f"{'-':>9}"  # noqa: E731
             print(f"{topo:<15}{rate:>6}{f(r['p50_ms'])}{f(r['p99_ms'])}{f(r['max_ms'])}"
                   f"{str(r['missed']):>8}{str(r['unanswered']):>8}{r['n']:>8}{f(b['p50_ms'])}{f(b['p99_ms'])}"
-                  f"{f(b['max_ms'])}")
+                  f"{f(b['max_ms'])}{f(k.get('p50_ms'))}{f(k.get('p99_ms'))}")
     print(f'wrote {a.out}')
     return 0
 

@@ -144,6 +144,28 @@ def test_servo_driver_sends_sanitised_frames(ros):
         amp.shutdown()
 
 
+def test_servo_driver_reports_input_to_output_latency(ros):
+    ctx, add, start = ros
+    ch = f'nodes-{uuid.uuid4().hex}'
+    drv = add(ServoDriver(context=ctx, parameter_overrides=bus_params(
+        ch, watchdog_timeout_s=5.0, watchdog_resend_period_s=0.01, in_process_commands=False)))
+    start()
+    amp = can.Bus(interface='virtual', channel=ch)
+    try:
+        now_ns = drv.get_clock().now().nanoseconds
+        # two commands computed from measurements received 3 ms and 5 ms ago, one timer
+        # step (stamp 0: not counted) and one stamped in the future (a bad clock: rejected)
+        for stamp in (now_ns - 3_000_000, now_ns - 5_000_000, 0, now_ns + 10**9):
+            drv.on_command(ServoCommand(spool_command=0.1, mode='COMPENSATING',
+                                        measurement_stamp_ns=stamp))
+            assert amp.recv(2.0) is not None
+        st = drv.extra_diagnostics()[2]
+        assert st['input_to_output_n'] == 2 and st['input_to_output_rejected'] == 1
+        assert 3.0 <= st['input_to_output_p50_ms'] <= st['input_to_output_max_ms'] < 1000.0
+    finally:
+        amp.shutdown()
+
+
 def test_single_process_loads_node_yamls_before_the_callers_files():
     argv = single_process.with_node_yamls(['single_process', '--ros-args', '--params-file', 'X.yaml',
                                            '-p', 'a:=1'])

@@ -4,3 +4,8 @@ std_msgs/Header header
 float64 spool_command
 # controller mode when the command was computed (IDLE, ARMED, COMPENSATING, HOLD, FAULT, STOP)
 string mode
+# receive time (ROS clock, ns) of the sensor frame this command was computed from: the
+# header.stamp of the triggering WinchState; 0 when no fresh measurement triggered the
+# step (timer step, mode change, E-stop). The servo driver reports send time minus this
+# as the input-to-output latency of the control stack on /diagnostics.
+int64 measurement_stamp_ns

@@ -188,7 +188,8 @@ class ControllerNode(Node):
         now = self.now_s()
         self.monitor.on_winch(sample, now)
         if self.trigger == 'measurement':
-            self._step(now)
+            st = msg.header.stamp  # the driver's receive time of the frame: carried to the servo
+            self._step(now, st.sec * 1_000_000_000 + st.nanosec)
 
     @_serialised
     def _on_estop(self, msg: EStop) -> None:
@@ -241,7 +242,7 @@ class ControllerNode(Node):
             return True
         return False
 
-    def _step(self, now: float) -> None:
+    def _step(self, now: float, measurement_stamp_ns: int = 0) -> None:
         self._evaluate(now)
         if self.last_step_s is None:
             dt = self.period_s
@@ -271,6 +272,7 @@ class ControllerNode(Node):
         cmd.header.stamp = stamp
         cmd.spool_command = u
         cmd.mode = mode
+        cmd.measurement_stamp_ns = measurement_stamp_ns
         self.cmd_pub.publish(cmd)
         self.status_pub.publish(self._status(stamp))
 

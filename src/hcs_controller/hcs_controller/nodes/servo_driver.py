@@ -6,7 +6,13 @@ clamp to [-1, 1], mode enum, brake released only in COMPENSATING; spool 0 / STOP
 while an ESTOP frame on the bus says active, whatever the controller sends) and
 sent at once from the subscription callback. A watchdog thread sends spool 0 / HOLD /
 brake engaged frames every `watchdog_resend_period_s` once
-no command arrived for `watchdog_timeout_s`, and reports the trip on /diagnostics."""
+no command arrived for `watchdog_timeout_s`, and reports the trip on /diagnostics.
+
+Input-to-output latency of the control stack: for every command computed from a fresh
+measurement (ServoCommand.measurement_stamp_ns, the sensor frame's receive time in its
+driver), the time until this driver hands the SERVO_CMD frame to the bus, on the ROS
+clock; p50/p99/max over the last 2000 on /diagnostics (`input_to_output_*`). It leaves
+out the bus itself (python-can-remote's relay here, the CAN wire on a vessel)."""
 from __future__ import annotations
 
 import threading
@@ -17,6 +23,7 @@ from hcs_msgs.msg import ServoCommand
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hcs_common.can_codec import AliveCounter, FrameError
+from hcs_common.latency_window import LatencyWindow
 from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
 
 from ..drivers.servo import MODE_ENUM, STATUS_OK, ServoCommandCore
@@ -53,6 +60,7 @@ class ServoDriver(CanDriverNode):
         self._lock = threading.Lock()
         self.encode_errors = 0
         self.send_failures = 0
+        self.input_to_output = LatencyWindow()  # last 2000 measurement-triggered commands
         self.amp = {}
         self.amp_frames = 0
         self._reported_trips = 0
@@ -74,6 +82,8 @@ class ServoDriver(CanDriverNode):
         msg = can.Message(arbitration_id=self._cmd_id, is_extended_id=False, data=data)
         if not self.bus.send(msg):
             self.send_failures += 1
+            return False
+        return True
 
     def take_commands_in_process(self) -> None:
         """single_process: commands come by direct calls of on_command(); the topic
@@ -90,7 +100,10 @@ class ServoDriver(CanDriverNode):
     def _on_command(self, msg: ServoCommand):
         with self._lock:
             signals, status = self.core.command(msg.spool_command, msg.mode, time.monotonic())
-            self._send(signals, status)
+            sent = self._send(signals, status)
+        if sent and msg.measurement_stamp_ns > 0:
+            # sensor frame received in its driver -> this frame handed to the bus
+            self.input_to_output.add((self.get_clock().now().nanoseconds - msg.measurement_stamp_ns) * 1e-9)
 
     def _watchdog_loop(self):
         while not self._stop.is_set():
@@ -132,6 +145,7 @@ class ServoDriver(CanDriverNode):
         st = self.core.stats()
         st.update(encode_errors=self.encode_errors, send_failures=self.send_failures,
                   amp_status_frames=self.amp_frames, in_process_commands=self.in_process)
+        st.update(self.input_to_output.stats('input_to_output_'))
         st.update(self.amp)
         if self.core.estop_active:
             return ERROR, 'E-stop active: spool 0, STOP', st
