@@ -32,7 +32,9 @@ controller:
     feedforward_filter_tc_s: 0.0
     ff_lever_arm_x_m: 0.0
     ff_lever_arm_y_m: 0.0
-    rope_speed_gain_mps: 2.6       # K: rope speed at full spool opening (small-signal gain of the plant, see below)
+    rope_speed_gain_mps: 2.97      # K: rope speed per unit of the law's command, both ways (the loop gain, see below)
+    spool_hoist_speed_mps: 2.01    # rope speed at full spool hoisting / paying out (valve_gain.py; config/plant.yaml
+    spool_payout_speed_mps: 2.97   # sizing, 30 t at 300 bar: p_s - p_L vs p_s + p_L - p_bv across the orifice)
     open_loop: false               # true = the uncompensated baseline (demo --no-compensation)
     # --- ROS shell
     loop_rate_hz: 200.0

@@ -24,6 +24,23 @@ hcs_common.metrics (the one definition of each):
   steady_state_error   metrics.steady_state_error of the raw relative velocity (last 20 %).
   settling_time_s      metrics.settling_time_s (2 % band) of the isolated step response.
   saturated_fraction   share of the compensating time at full spool (|u| >= 0.999).
+
+What the winch can do (a sea can ask for more rope speed than the drive has: the swing of
+the payload near the pendulum's resonant length, level5_lowering, adds a vertical
+component at twice its frequency that no tip or deck sensor sees):
+  first_saturation_t_s, rope_length_at_first_saturation_m
+                       the first compensating sample at full spool (NaN: never)
+  compensation_ratio_within_capacity, rms_tracking_error_within_capacity_mps,
+  steady_state_error_within_capacity
+                       the figures above over the compensating window up to that sample
+                       (the whole window when the spool never reaches full opening)
+  error_above_4radps_rms_mps
+                       RMS of the tracking error above 4 rad/s (zero-phase Butterworth
+                       high-pass) over the compensating window: the waves and the swing's
+                       vertical component lie below 3 rad/s, the rope's axial mode at 7-16
+                       rad/s (20-75 m), so a loop that lost its rope-mode damping shows here
+  max_swing_rad        largest angle of the rope from the vertical while compensating
+                       (cos = sin(alpha) sin(beta), PlantTruth's swing angles)
 """
 from __future__ import annotations
 
@@ -107,11 +124,63 @@ def figures(result, scenario, reference=None) -> dict:
             out['overshoot'] = M.overshoot_fraction(step, 0.0, final)
             out['settling_time_s'] = np.atleast_1d(
                 M.settling_time_s(t[trans], step, final, band=0.02, t_step_s=t_on))
+    out.update(_capacity_figures(result, scenario, win))
     out['max_abs_output'] = np.max(np.abs(result.output), axis=-1)
     # share of the compensating time at full spool opening (the winch at its capacity)
     sat = np.abs(result.output[:, comp]) >= 0.999 if comp.any() else np.zeros((rel.shape[0], 1), bool)
     out['saturated_fraction'] = np.mean(sat, axis=-1)
     out['max_output_step'] = np.max(np.abs(np.diff(result.output, axis=-1)), axis=-1)
+    return out
+
+
+SATURATED = 0.999          # |spool| at or above this is full opening
+HIGH_PASS_RADPS = 4.0
+
+
+def _capacity_figures(result, scenario, win) -> dict:
+    """The figures of the module doc's second list (arrays over the N plants)."""
+    from scipy.signal import butter, sosfiltfilt
+    t = result.t_s
+    comp = result.compensating[0]
+    rel, sp = result.relative_velocity_mps, result.setpoint_mps
+    n = rel.shape[0]
+    keys = ('first_saturation_t_s', 'rope_length_at_first_saturation_m',
+            'compensation_ratio_within_capacity', 'rms_tracking_error_within_capacity_mps',
+            'steady_state_error_within_capacity', 'error_above_4radps_rms_mps', 'max_swing_rad')
+    out = {k: np.full(n, np.nan) for k in keys}
+    if not comp.any():
+        return out
+    final = float(scenario.setpoint_mps)
+    t_on = t[comp][0]
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    sos = butter(4, HIGH_PASS_RADPS / (2 * np.pi), 'highpass', fs=1.0 / dt, output='sos') if dt > 0 else None
+    length = result.truth.get('rope_length_m')
+    alpha, beta = result.truth.get('swing_alpha_rad'), result.truth.get('swing_beta_rad')
+    for k in range(n):
+        sat = comp & (np.abs(result.output[k]) >= SATURATED)
+        if sat.any():
+            i = int(np.argmax(sat))
+            out['first_saturation_t_s'][k] = t[i]
+            if length is not None:
+                out['rope_length_at_first_saturation_m'][k] = length[k, i]
+            within = win & (t < t[i])
+        else:
+            within = win
+        if within.any():
+            out['compensation_ratio_within_capacity'][k] = M.compensation_ratio(
+                rel[k, within], sp[k, within], result.crane_tip_vz_mps[k, within],
+                result.target_deck_vz_mps[k, within])
+            out['rms_tracking_error_within_capacity_mps'][k] = M.rms_tracking_error(rel[k, within],
+                                                                                    sp[k, within])
+            if final != 0.0:
+                after = (t >= t_on) & (t <= t[within][-1])
+                out['steady_state_error_within_capacity'][k] = M.steady_state_error(rel[k, after], final)
+        if sos is not None and win.sum() > 50:
+            e = rel[k, win] - sp[k, win]
+            out['error_above_4radps_rms_mps'][k] = M.rms(sosfiltfilt(sos, e))
+        if alpha is not None and beta is not None:
+            cos_swing = np.sin(alpha[k, comp]) * np.sin(beta[k, comp])
+            out['max_swing_rad'][k] = float(np.max(np.arccos(np.clip(cos_swing, -1.0, 1.0))))
     return out
 
 

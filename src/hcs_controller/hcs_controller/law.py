@@ -10,6 +10,13 @@ Per control period, for N independent loops at once (arrays of shape (N,)):
   [lo,hi] = [-L, L] intersected with [u_prev - s, u_prev + s]     output and rate limit
   u_pid   = PID_eq15(e, dt) clamped to [lo - u_ff, hi - u_ff]     pid.py
   u       = u_pid + u_ff                            (lies in [lo, hi])
+  x       = valve(u)                                valve_gain.py: the inverse of the valve's
+                                                    direction-dependent flow gain -> spool
+
+u is the command in rope speed / K (u K = the hoisting rope speed asked for); the spool
+opening x that gives it differs hoisting and paying out (valve_gain.py). The output and
+rate limits hold on the spool command x; [lo, hi] above are those spool bounds mapped
+back through the (monotone) valve map, so the PID's clamp is exactly the actuator's.
 
 Passing the output *and* the rate limit to the PID as its clamp means its anti-windup
 (back calculation by default) sees every saturation the actuator command meets.
@@ -46,6 +53,7 @@ from .feedforward import Feedforward, crane_tip_vz_mps
 from .pid import Pid
 from .settings import merge_law_settings, settings_from_yaml  # noqa: F401 (re-export)
 from .setpoint import SetpointRamp
+from .valve_gain import ValveGain
 
 MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP')
 SAFE_MODES = ('HOLD', 'FAULT', 'STOP')
@@ -78,6 +86,8 @@ class HeaveControlLaw:
         self.ff = Feedforward(s['rope_speed_gain_mps'], s['ff_lever_arm_x_m'], s['ff_lever_arm_y_m'],
                               s['feedforward_gain'], s['feedforward_filter_tc_s'],
                               s['feedforward_source'])
+        self.valve = ValveGain(s['rope_speed_gain_mps'], s['spool_hoist_speed_mps'],
+                               s['spool_payout_speed_mps'])
         self.kd_base = np.asarray(s['kd'], dtype=float)
         self.kd_ref_length_m = float(s['kd_rope_length_ref_m'])
         self.feedforward_enabled = bool(s['feedforward_enabled'])
@@ -131,7 +141,8 @@ class HeaveControlLaw:
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
         z = np.zeros(self.n)
-        self.output = z.copy()
+        self.output = z.copy()          # spool command
+        self.command = z.copy()         # u: rope speed / K asked for (before the valve map)
         self.pid.reset()
         self.ramp.reset(0.0)
         self.ff.reset()
@@ -162,7 +173,7 @@ class HeaveControlLaw:
         self.ff.reset()
         self.ramp.reset(np.where(np.isfinite(y), y, 0.0))
         self.pid.prime(self.ramp.value - y, y)
-        self.pid.set_integral(np.where(np.isfinite(self.output), self.output, 0.0))
+        self.pid.set_integral(self.valve.from_spool(np.where(np.isfinite(self.output), self.output, 0.0)))
         self.compensating = True
 
     # ------------------------------------------------------------------ step
@@ -185,6 +196,7 @@ class HeaveControlLaw:
             self.pid.reset()
             self.ramp.reset(0.0)
             self.output = np.zeros(self.n)
+            self.command = np.zeros(self.n)
             self.nonfinite = np.zeros(self.n, dtype=bool)
             self._zero_terms()
             return self.output.copy()
@@ -198,6 +210,7 @@ class HeaveControlLaw:
             self.compensating = False
             self.ramp.reset(0.0)
             self.output = np.clip(np.zeros(self.n), lo, hi)
+            self.command = self.valve.from_spool(self.output)
             self.nonfinite = np.zeros(self.n, dtype=bool)
             self._zero_terms()
             return self.output.copy()
@@ -205,14 +218,16 @@ class HeaveControlLaw:
         if not self.compensating:
             self._enter_compensation(y)
         r = self.ramp.step(dt).copy()
+        spool_lo, spool_hi = lo, hi
+        if not self.valve.identity:            # the spool bounds as bounds of u
+            lo, hi = self.valve.from_spool(lo), self.valve.from_spool(hi)
 
         if self.open_loop:
             u = np.clip(r / self.ff.k_mps, lo, hi)
             self.nonfinite = np.zeros(self.n, dtype=bool)
             self._zero_terms()
             self.error = r - y
-            self.output = u
-            return u.copy()
+            return self._send(u, spool_lo, spool_hi)
 
         if self.feedforward_enabled:
             u_ff = self._vec(self.ff(sensors, dt))
@@ -239,8 +254,7 @@ class HeaveControlLaw:
             self.error = e
             self.terms = {'p': self._vec(self.pid.p_term), 'i': self._vec(self.pid.i_term).copy(),
                           'd': self._vec(self.pid.d_term), 'ff': u_ff_s}
-            self.output = u
-            return u.copy()
+            return self._send(u, spool_lo, spool_hi)
         if ok is None:                                     # inputs finite, the PID's command not
             ok = np.isfinite(y) & np.isfinite(u_ff)
         ok = ok & np.isfinite(u_pid)
@@ -253,8 +267,21 @@ class HeaveControlLaw:
             'd': np.where(ok, self._vec(self.pid.d_term), 0.0),
             'ff': u_ff_s,
         }
-        self.output = u
-        return u.copy()
+        return self._send(u, spool_lo, spool_hi, ok)
+
+    def _send(self, u: np.ndarray, spool_lo, spool_hi, ok=None) -> np.ndarray:
+        """The spool command for u (valve map; clipped to the spool bounds against
+        rounding), kept as the output; a copy is returned. Elements not `ok` (non-finite
+        input) send 0 at once, whatever the rate limit."""
+        self.command = u
+        if self.valve.identity:
+            x = u
+        else:
+            x = np.minimum(np.maximum(self.valve.to_spool(u), spool_lo), spool_hi)
+            if ok is not None:
+                x = np.where(ok, x, 0.0)
+        self.output = x
+        return x.copy()
 
     def _limits(self):
         """(-output_limit, output_limit, max_output_step) as 0-d arrays (numpy is faster

@@ -84,8 +84,16 @@ SETTINGS: tuple[Setting, ...] = (
     Setting('ff_lever_arm_y_m', 'double', 'crane tip y from the MRU reference point, vessel frame [m]',
             -300.0, 300.0),
     Setting('rope_speed_gain_mps', 'double',
-            'K: rope speed at full spool opening (spool-to-rope-speed gain) [m/s]', 0.0, 20.0,
+            'K: rope speed per unit of the law command (u_ff = -v/K, open loop u = r/K); with the '
+            'valve map (spool_*_speed_mps) the loop gain both ways, else the spool-to-rope-speed gain [m/s]',
+            0.0, 20.0,
             min_exclusive=True),
+    Setting('spool_hoist_speed_mps', 'double',
+            'rope speed at full spool opening hoisting (valve_gain.py: a hoisting command u opens the '
+            'spool to u K / this, so the loop gain is K both ways); 0 = rope_speed_gain_mps [m/s]', 0.0, 20.0),
+    Setting('spool_payout_speed_mps', 'double',
+            'rope speed at full spool opening paying out (the balance valve and the load pressure '
+            'make it larger than hoisting); 0 = rope_speed_gain_mps [m/s]', 0.0, 20.0),
     Setting('open_loop', 'bool',
             'uncompensated baseline: in COMPENSATING pay out at setpoint/K open loop, no feedback'),
     # --- ROS shell only

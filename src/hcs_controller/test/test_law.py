@@ -12,6 +12,9 @@ from hcs_controller.settings import LAW_KEYS, settings_from_yaml
 from hcs_controller.setpoint import SetpointRamp
 
 DT = 0.005
+# a valve with the same flow gain both ways (the toy plant below has one K); the
+# direction-dependent valve map is tested in test_valve_gain.py
+SYMMETRIC = {'spool_hoist_speed_mps': 0.0, 'spool_payout_speed_mps': 0.0}
 
 
 def sensors(y, heave_rate=0.0, roll_rate=0.0, pitch_rate=0.0):
@@ -109,7 +112,7 @@ def test_modes_hold_is_immediate_armed_ramps_down():
 
 
 def test_open_loop_pays_out_at_the_setpoint_speed():
-    law = HeaveControlLaw({'open_loop': True, 'rope_speed_gain_mps': 0.75})
+    law = HeaveControlLaw({'open_loop': True, 'rope_speed_gain_mps': 0.75, **SYMMETRIC})
     for _ in range(int(10 / DT)):
         u = law.step(sensors(0.123), DT, 'COMPENSATING')
     assert u[0] == pytest.approx(-0.3 / 0.75)
@@ -141,7 +144,7 @@ def test_feedforward_tip_velocity_and_sign():
     assert crane_tip_vz_mps(s, 10.0, 5.0) == pytest.approx(0.2 - 0.2 + 0.05)
     law = HeaveControlLaw({'feedforward_enabled': True, 'kp': 0.0, 'ki': 0.0, 'kd': 0.0,
                            'rope_speed_gain_mps': 0.5, 'ff_lever_arm_x_m': 10.0,
-                           'max_output_step': 2.0})
+                           'max_output_step': 2.0, **SYMMETRIC})
     law.step(s, DT, 'ARMED')
     u = law.step(s, DT, 'COMPENSATING')
     # pitch cancels heave at the tip (x = 10 m): no feedforward
@@ -200,7 +203,7 @@ def test_never_nan_never_beyond_limits(samples, ff):
 
 def test_feedforward_from_the_deck_range_sensor_falls_back_to_the_mru():
     base = {'feedforward_enabled': True, 'kp': 0.0, 'ki': 0.0, 'kd': 0.0, 'rope_speed_gain_mps': 0.5,
-            'max_output_step': 2.0}
+            'max_output_step': 2.0, **SYMMETRIC}
     law = HeaveControlLaw(dict(base, feedforward_source='deck_range'), n=2)
     s = sensors(np.zeros(2), heave_rate=np.array([0.1, 0.1]))
     s['tip_deck_rate_mps'] = np.array([0.3, np.nan])   # element 1: range sensor not valid
