@@ -20,9 +20,12 @@ sea realisations (seeds) for every variant:
            for a scenario without GA gains
 Figures (hcs_controller.evaluation, i.e. hcs_common.metrics): compensation ratio,
 RMS tracking error, overshoot of the isolated setpoint step response and steady-state
-error (both n/a for a setpoint of 0), raw overshoot (waves included). Targets (issue 4):
+error (both n/a for a setpoint of 0), raw overshoot (waves included), and what the
+winch could do: the first sample at full spool (time, rope length), the ratio and
+steady-state error up to it ('within capacity'), the tracking error's RMS above 4 rad/s
+(rope-mode band) and the largest swing of the rope. Targets (issue 4):
 ratio >= 0.95 with the PID alone and >= 0.98 with feedforward in both paper cases,
-overshoot < 2 %. For the paper cases also `fixed_target`: the same runs with the supply
+overshoot < 2 % (PID alone and PID + feedforward). For the paper cases also `fixed_target`: the same runs with the supply
 vessel's motion set to 0, where the crane-tip feedforward cancels the whole disturbance
 (with a moving supply vessel it does not: see config/controller.yaml).
 Writes runs/bench/control.json and prints a table.
@@ -51,7 +54,9 @@ SCENARIOS = ('paper_case1', 'paper_case2', 'level5_lowering', 'jonswap_ss3', 'jo
 PAPER = ('paper_case1', 'paper_case2')
 FIGURES = ('compensation_ratio', 'rms_tracking_error_mps', 'max_abs_error_mps', 'overshoot',
            'overshoot_raw', 'steady_state_error', 'settling_time_s', 'max_abs_output',
-           'saturated_fraction')
+           'saturated_fraction', 'first_saturation_t_s', 'rope_length_at_first_saturation_m',
+           'compensation_ratio_within_capacity', 'rms_tracking_error_within_capacity_mps',
+           'steady_state_error_within_capacity', 'error_above_4radps_rms_mps', 'max_swing_rad')
 
 
 def _num(x):
@@ -66,7 +71,10 @@ def summarise(fig: dict) -> dict:
             out[k] = None
             continue
         v = np.asarray(fig[k], dtype=float)
-        out[k] = _num(np.mean(v)) if np.all(np.isfinite(v)) else None
+        if k == 'first_saturation_t_s' or k == 'rope_length_at_first_saturation_m':
+            out[k] = _num(np.min(v)) if np.any(np.isfinite(v)) else None   # earliest seed; None = never
+        else:
+            out[k] = _num(np.mean(v)) if np.all(np.isfinite(v)) else None
         out[k + '_per_seed'] = [_num(x) for x in v]
     if fig.get('compensation_ratio') is not None:
         out['compensation_ratio_min'] = _num(np.min(fig['compensation_ratio']))
@@ -147,6 +155,10 @@ def main(argv=None) -> int:
                          'superposition (run minus the same run at setpoint 0), step transient window',
             'overshoot_raw': 'metrics.overshoot_fraction of the raw relative velocity from compensation start',
             'steady_state_error': 'metrics.steady_state_error, last 20 % of the raw relative velocity',
+            'first_saturation_t_s': 'first compensating sample at |spool| >= 0.999, earliest seed (None: never)',
+            '*_within_capacity': 'the same figure up to the first saturation (whole window if none)',
+            'error_above_4radps_rms_mps': 'RMS of the tracking error above 4 rad/s (rope-mode band)',
+            'max_swing_rad': 'largest rope angle from the vertical while compensating',
         },
         'targets': {'pid_compensation_ratio_min': 0.95, 'pid_ff_compensation_ratio_min': 0.98,
                     'overshoot_max': 0.02, 'scenarios': list(PAPER)},
@@ -199,6 +211,8 @@ def main(argv=None) -> int:
             'pid_ratio>=0.95': bool((e['pid']['compensation_ratio_min'] or -1) >= 0.95),
             'pid_ff_ratio>=0.98': bool((e['pid_ff']['compensation_ratio_min'] or -1) >= 0.98),
             'pid_overshoot<2%': bool(e['pid']['overshoot'] is not None and e['pid']['overshoot'] < 0.02),
+            'pid_ff_overshoot<2%': bool(e['pid_ff']['overshoot'] is not None
+                                        and e['pid_ff']['overshoot'] < 0.02),
         }
     result['targets_met'] = met
     result['wall_s'] = round(time.monotonic() - t_all, 1)
@@ -224,6 +238,17 @@ def main(argv=None) -> int:
                   f' {f4(s["rms_tracking_error_mps"]):>8s} {pct(s["overshoot"]):>7s}'
                   f' {pct(s["overshoot_raw"]):>7s} {pct(s["steady_state_error"]):>7s}'
                   f' {pct(s["saturated_fraction"]):>6s}')
+    print('winch capacity (configured feedforward): first full-spool sample, figures up to it')
+    for name, e in result['scenarios'].items():
+        s = e.get('pid_ff')
+        if not s or 'compensation_ratio' not in s:
+            continue
+        t_sat, l_sat = s.get('first_saturation_t_s'), s.get('rope_length_at_first_saturation_m')
+        sat = 'never saturates' if t_sat is None else f'saturates at {t_sat:.0f} s, rope {l_sat:.1f} m'
+        print(f'{name:16s} {sat:34s} ratio within capacity {f4(s["compensation_ratio_within_capacity"])}'
+              f' sse {pct(s["steady_state_error_within_capacity"])}'
+              f' rope-mode band {f4(s["error_above_4radps_rms_mps"])} m/s'
+              f' swing max {f4(s["max_swing_rad"])} rad')
     for name, e in result['scenarios'].items():
         ft = e.get('fixed_target')
         if ft:
