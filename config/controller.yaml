@@ -56,21 +56,45 @@ controller:
 # (sensor frame -> CAN -> driver -> DDS -> controller -> DDS -> servo driver -> CAN:
 # ./scripts/bench.sh loop). What limits them is the payload's axial mode on the elastic
 # rope, w0 = sqrt(EA / (L m)): 15.6 rad/s at 15 m, 13.3 at 20 m, 7 at 75 m, 2-4 % damped;
-# K = 2.6 m/s spool -> relative velocity.
+# K = 2.97 m/s per unit command -> relative velocity, both ways (valve map, below).
 #   - kd damps that mode; Routh on s^3 + (2 z w0 + K w0^2 kd) s^2 + w0^2 (1 + K kp) s
 #     + K w0^2 ki asks ki < w0^2 kd (1 + K kp). w0^2 ~ 1/L, so kd ~ L keeps the margin at
 #     every rope length (kd_rope_length_ref_m); a kd fixed for the long rope over-drives
-#     the short one.
+#     the short one, a kd fixed for the short rope loses the mode on the long one
+#     (level5_lowering with the schedule off rings at the rope mode from ~34 m). With the
+#     schedule the margin does not depend on L, so kp and ki need no schedule.
 #   - The earlier set (kp 0.5, ki 20, kd 0.2 fixed) scored 0.977 / 0.986 in the paper
 #     cases with zero delay but went unstable with one control period (5 ms) of delay:
-#     in the real graph it limit-cycled at the rope mode (demo ratio 0.23). This set keeps
-#     0.953 / 0.973 with 0 and 15 ms of delay (fails at 25 ms).
-# Measured with these gains (plant core, 180 s): compensation ratio paper_case1 0.953,
-# paper_case2 0.973, jonswap_ss4 0.950; calm-sea setpoint step: overshoot 0 %, settling
-# 2.6 s; in the sea (superposition, evaluation.py) 2.5 % / 0.4 %; steady-state error
-# 0.3 % / 0.2 %. level5_lowering is not stable with these gains (rope passes 48 m, the
-# pendulum resonance of the 13.9 s sea) -- see the README.
-# Feedforward of the crane tip is off by default: the supply vessel heaves coherently
-# with the crane vessel in these scenarios, so cancelling the tip alone leaves the
-# feedback a larger disturbance (paper_case1 0.977 -> 0.972, paper_case2 0.986 ->
-# 0.961); with a fixed target it helps (0.977 -> 0.996 and 0.987 -> 0.995).
+#     in the real graph it limit-cycled at the rope mode (demo ratio 0.23). This set is
+#     stable with 0-10 ms of command delay, lowering and holding (setpoint 0) alike; at
+#     15 ms the setpoint-0 run limit-cycles at the rope mode (with or without the valve
+#     map, at K 2.6 or 2.97); the lowering runs still score 0.99 / 0.96 (60 s).
+# Valve map (spool_hoist_speed_mps / spool_payout_speed_mps, valve_gain.py): full spool
+# moves the rope at 2.01 m/s hoisting and 2.97 m/s paying out, a x1.48 step of the loop
+# gain at every spool reversal. The law inverts it, so K is the loop gain both ways (K =
+# the payout speed, the gain these gains were chosen with). Before the map (one K = 2.6)
+# that step made the wave residual of a lowering run differ from that of a setpoint-0
+# run: the in-sea step "overshoot" by superposition was 2.6 % in paper_case1 (settling
+# 10.4 s) though the calm-sea step had none.
+# Measured with these settings (plant core, 180 s, seeds 0-2, ./scripts/bench.sh control;
+# before the valve map in brackets):
+#   compensation ratio, PID alone (feedforward off): paper_case1 0.954 (0.953),
+#     paper_case2 0.973 (0.973), jonswap_ss3 0.953 (0.941), jonswap_ss4 0.961 (0.954)
+#   with the configured feedforward: 0.997 (0.990), 0.985 (0.984), 0.977 (0.969),
+#     0.990 (0.984)
+#   setpoint step in the sea (superposition, evaluation.py), configured defaults:
+#     overshoot 0.18 % (2.62 %) / 0.13 % (0.53 %), settling 2.8 s (10.4) / 1.9 s (1.7),
+#     steady-state error 0.00 % / 0.01 %; PID alone 0.18 % / 0.14 %; calm sea 0 %.
+#   level5_lowering (13.9 s, 3 m, 8 m/min from 20 m through the 48 m resonant length):
+#     not unstable; the swing (0.55 rad) asks for more rope speed than the winch has.
+#     Up to the first full-spool sample (211 s, 49 m) ratio 0.976, steady-state error
+#     0.8 %, rope-mode band 0.019 m/s RMS; the whole run 0.661 (0.646), 28 % (36 %).
+#     See the README.
+# Feedforward is on by default with source deck_range: the boom-tip range sensor's rate
+# vz_tip - vz_deck, what the payload has to follow relative to the deck, and it does not
+# depend on the winch. The crane-tip feedforward of the MRU alone (source mru, eq. 4-5)
+# makes both paper cases worse than the PID alone (0.946 / 0.929): the supply vessel's
+# deck moves more than the crane tip and in phase with it, so cancelling the tip alone
+# hands the feedback a larger disturbance; with the supply vessel held still either
+# source gives 0.999 / 0.991. Where the range sensor is not valid the law falls back to
+# the MRU value and counts it.

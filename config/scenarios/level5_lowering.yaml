@@ -1,7 +1,12 @@
 # Paper section 3.2: level 5 sea, 13.9 s wave period, 3 m wave height, lowering at
 # 8 m/min (0.133 m/s) from 20 m to ~52 m of rope: the pendulum's resonant length for
 # 13.9 s, g (13.9 / 2 pi)^2 = 48 m, is passed while the load descends towards the
-# moving deck (Fig. 6).
+# moving deck (Fig. 6). The paper shows it as a high-risk case: the crane tip's horizontal
+# motion drives the pendulum at its resonant length and the swing grows to ~0.55 rad
+# (0.81 without compensation); its vertical component then asks for more rope speed
+# than the winch has (2.0 m/s hoisting, 3.0 paying out), and the spool saturates from
+# ~211 s (rope ~49 m). Up to there the loop compensates (ratio 0.976); the figures of
+# the whole run are those last 30 s (README, test_law_closed_loop.py).
 name: level5_lowering
 description: "Section 3.2: level 5 sea, T 13.9 s, H 3 m, lowering at 8 m/min through the resonant length"
 duration_s: 240.0

@@ -101,13 +101,14 @@ def test_deck_range_feedforward_beats_the_pid_alone_and_the_mru_feedforward():
 def test_level5_lowering_stays_stable_through_the_resonant_length():
     """Section 3.2: lowering at 8 m/min from 20 m through the 48 m resonant length of the
     13.9 s, 3 m sea (240 s, configured defaults). The payload's swing grows to ~0.55 rad
-    near resonance (more without compensation); its vertical component (twice the swing
+    near resonance (0.81 without compensation); its vertical component (twice the swing
     frequency, ~L theta^2 omega / 2) then asks for more rope speed than the winch has
-    (2.0 m/s hoisting, 3.0 paying out) and the spool saturates, which no gain fixes.
-    Up to there the loop must compensate and keep its rope-mode damping: with the kd
-    schedule off (kd fixed for 20 m; the Routh bound ki < w0^2 kd (1 + K kp) is lost
-    past ~24 m) it rings at the rope mode (1.3 m/s RMS above 4 rad/s), saturates at 35 m
-    and the payload ends up below the deck level."""
+    (2.0 m/s hoisting, 3.0 paying out; 4.2 m/s by the end) and the spool saturates from
+    ~211 s, 49-50 m, which no gain fixes. Up to there the loop must compensate and keep
+    its rope-mode damping: with the kd schedule off (kd fixed for 20 m, so the Routh
+    margin ki < w0^2 kd (1 + K kp) shrinks as w0^2 ~ 1/L falls) it rings at the rope mode
+    from ~34 m (1.3 m/s RMS above 4 rad/s), saturates at 35 m and the payload ends up
+    below the deck level."""
     sc = load_scenario('level5_lowering')
     f = evaluate(sc, None, step_response=False)
     _show('level5_lowering', f)
