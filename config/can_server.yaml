@@ -15,3 +15,10 @@ gil_switch_interval_s: 0.0002
 # filters take it; python-can's plain `virtual` queues every frame for every client and
 # wakes each client's server thread to drop most of them.
 bus_interface: filtered_virtual
+# Write each frame to the receiving clients' sockets from the thread that read it from
+# the sender (hcs_common.can_direct_delivery) instead of queueing it for the receiver's
+# own server thread: one thread hand-off less per frame. Raw round trip through the
+# server on this machine: queued p50 0.68 / p99 1.46 ms, direct p50 0.47 / p99 1.03 ms.
+# A receiver that stops reading loses frames (counted in the server log), it never
+# blocks the sender. Needs bus_interface filtered_virtual.
+direct_delivery: true

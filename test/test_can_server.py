@@ -27,6 +27,7 @@ def test_server_relays_to_the_clients_whose_filters_take_the_frame(tmp_path):
         try:
             wait_for(lambda: srv.log_text().count('Filtered virtual bus channel') >= 3, 10.0,
                      what='three filtered_virtual buses in the server')
+            assert 'filtered_virtual bus per client, direct delivery' in srv.log_text()
             for bus in (tx, a, b):
                 assert bus.socket.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY) == 1
             for k in range(20):

@@ -31,7 +31,13 @@ _registry_lock = threading.Lock()
 
 
 class FilteredVirtualBus(VirtualBus):
-    """A VirtualBus whose send() skips receivers whose acceptance filters drop the frame."""
+    """A VirtualBus whose send() skips receivers whose acceptance filters drop the frame.
+
+    `deliver`: None (frames for this bus are queued; recv() returns them), or a callable
+    that takes each accepted frame instead, in the sender's thread (the CAN server sets
+    one per client: hcs_common.can_direct_delivery)."""
+
+    deliver = None
 
     def __init__(self, channel: Any = 'channel-0', receive_own_messages: bool = False,
                  rx_queue_size: int = 0, preserve_timestamps: bool = False, **kwargs: Any):
@@ -59,6 +65,9 @@ class FilteredVirtualBus(VirtualBus):
                            dlc=msg.dlc, data=bytearray(msg.data), is_fd=msg.is_fd,
                            is_rx=bus_queue is not self.queue, bitrate_switch=msg.bitrate_switch,
                            error_state_indicator=msg.error_state_indicator, check=False)
+            if peer is not None and peer.deliver is not None:
+                peer.deliver(copy)
+                continue
             try:
                 bus_queue.put(copy, block=True, timeout=timeout)
             except queue.Full:
