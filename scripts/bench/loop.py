@@ -104,8 +104,15 @@ WATCHDOG_S = 0.1
 # and timestamps both ends; it runs SCHED_FIFO at the control path's priority so the
 # harness's own scheduling delays are not counted as loop latency. The echo client of
 # the baseline runs at the same priority, so the baseline is measured the same way. So
-# does the CAN server (the bus itself; as config/can_server.yaml has it).
+# does the CAN server (the bus itself; as config/can_server.yaml has it). Two threads
+# differ: the devices' sending thread runs at DEVICE_PRIORITY, below the control path,
+# as the simulated plant does (config/plant_sim.yaml: on a vessel the devices are other
+# hardware and take no CPU from the controller; here the rest of a burst must not hold
+# a core the frame under test needs), and the receiving end, the bus analyser that
+# stamps t_out, runs above it at RECORDER_PRIORITY.
 HARNESS_PRIORITY = 50
+DEVICE_PRIORITY = 40
+RECORDER_PRIORITY = 60
 
 
 def controller_params(rate_hz: float) -> dict:
@@ -170,10 +177,10 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
                 with lock:
                     sent.append((t, seq))
         devices.on_sent = on_sent
-        recorder.start()
+        recorder.start(rt_priority=RECORDER_PRIORITY)
         devices.start({'WINCH_RELVEL': rate_hz, 'WINCH_ENCODER': rate_hz, 'WINCH_PRESSURE': rate_hz,
                        'MRU_HEAVE': mru_rate(rate_hz), 'MRU_ATTITUDE': mru_rate(rate_hz),
-                       'MRU_RATES': mru_rate(rate_hz), 'ESTOP': 10.0})
+                       'MRU_RATES': mru_rate(rate_hz), 'ESTOP': 10.0}, rt_priority=DEVICE_PRIORITY)
         wait(lambda: probe.diag('controller'), 60.0, 'controller diagnostics')
         state = {'mode': probe.diag('controller').get('mode', '')}
 

@@ -107,8 +107,10 @@ class DeviceEmulator:
         t0 = time.monotonic()
         nxt = {n: t0 for n in rates}
         periods = {n: 1.0 / r for n, r in rates.items()}
-        # trigger frame last in a burst, so the drivers hold fresh parts when it arrives
-        order = sorted(rates, key=lambda n: n in ('MRU_HEAVE', 'WINCH_RELVEL'))
+        # each driver's trigger frame last of its group, so it holds fresh parts when the
+        # trigger arrives; the controller's trigger (WINCH_RELVEL) last of the whole burst,
+        # so the MRU driver is done with its frames when the step runs
+        order = sorted(rates, key=lambda n: {'MRU_HEAVE': 1, 'WINCH_RELVEL': 2}.get(n, 0))
         while not self._stop.is_set():
             now = time.monotonic()
             if duration_s is not None and now - t0 >= duration_s:
@@ -151,11 +153,19 @@ class FrameRecorder:
         self._cond = threading.Condition()
         self.on_frame = None
 
-    def start(self):
+    def start(self, rt_priority: int = 0):
+        """rt_priority > 0: the receiving thread runs SCHED_FIFO at it (a bus analyser
+        stamps frames as they arrive, whatever the nodes under test are doing)."""
+        self._rt_priority = int(rt_priority)
         self._thread.start()
         return self
 
     def _run(self):
+        if getattr(self, '_rt_priority', 0) > 0:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self._rt_priority))  # this thread
+            except OSError:
+                pass
         while not self._stop.is_set():
             try:
                 msg = self.bus.recv(timeout=0.1)
