@@ -33,6 +33,8 @@ measurement-triggered step happened while ARMED/COMPENSATING.
 window, over its last 2000 commands): WINCH_RELVEL received in the sensor driver -> the
 SERVO_CMD frame handed to the bus, i.e. the control stack without the bus. On socketcan
 the bus adds the kernel's two hops; here python-can-remote's relay adds its own.
+`device_late_sends`: trigger frames this process sent more than 1.5 periods after the
+previous one (the stand-in for hardware was late; such a gap can count as a missed period).
 `baseline_can_rtt`: in the same run, with the graph and the device traffic still
 running, a raw frame round trip on the same bus: this process sends an ID the DBC
 does not use, an echo process (one python-can-remote client, as a driver is) sends
@@ -142,14 +144,15 @@ def wait(pred, timeout_s, what):
     raise TimeoutError(f'timed out waiting for {what}')
 
 
-def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> dict:
+def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
+            extra_params: dict | None = None) -> dict:
     from hcs_controller.nodes.probe import Probe  # rclpy only here
     log_dir = LOGS / f'{topology}_{int(rate_hz)}'
     g = Graph(log_dir)
     probe = devices = recorder = rtt_bus = None
     try:
         g.start_can(rt_priority=HARNESS_PRIORITY)   # the bus, like the devices: on time
-        cp = controller_params(rate_hz)
+        cp = controller_params(rate_hz) | dict(extra_params or {})
         if topology == 'single_process':
             g.start('hcs_controller', 'single_process', 'single_process.yaml', cp, can=True)
         else:
@@ -271,6 +274,10 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
         # --- pair every trigger frame of the window with the first SERVO_CMD computed from it
         with lock:
             triggers = [(t, s) for t, s in sent if t0 <= t <= t1]
+        # the devices' own timing: trigger frames sent more than 1.5 periods after the
+        # previous one (the harness late, not the loop); each can show as a missed period
+        gaps = np.diff([t for t, _ in triggers])
+        device_late = int(np.sum(gaps > 1.5 / rate_hz))
         all_frames = [(t, d) for t, d in recorder.since(t0 - 0.1) if t <= t1 + 0.5]
         # only COMPENSATING frames carry -measurement (HOLD/IDLE/ARMED send 0)
         frames = [(t, d) for t, d in all_frames if d.signals['Servo_Mode'] == COMPENSATING]
@@ -299,6 +306,7 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float) -> d
         res = stats_ms(lat)
         res.update({'missed': int(missed1 - missed0), 'missed_window_s': round(td1 - td0, 2),
                     'unanswered': unanswered, 'triggers': len(triggers),
+                    'device_late_sends': device_late,
                     'servo_frames': len(all_frames), 'servo_frames_compensating': len(frames),
                     'window_s': round(t1 - t0, 2),
                     'rearms_after_hold': rearms, 'device_send_errors': devices.send_errors,
@@ -340,8 +348,23 @@ def main(argv=None) -> int:
                     choices=['separate', 'single_process'])
     ap.add_argument('--rtt-duration', type=float, default=None,
                     help='baseline round-trip measurement per case [s] (default: min(duration, 10))')
+    ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                    help='controller parameter for every case (e.g. input_thread=false); repeatable')
     ap.add_argument('--out', type=Path, default=OUT)
     a = ap.parse_args(argv)
+    extra = {}
+    for item in a.set:
+        key, sep, text = item.partition('=')
+        if not sep or not key:
+            ap.error(f'--set expects KEY=VALUE, got {item!r}')
+        low = text.lower()
+        extra[key] = True if low == 'true' else False if low == 'false' else text
+        for conv in (int, float):
+            try:
+                extra[key] = conv(text)
+                break
+            except ValueError:
+                pass
     rtt_s = a.rtt_duration if a.rtt_duration is not None else min(a.duration, 10.0)
     results: dict = {}
     for topo in a.topologies:
@@ -350,7 +373,7 @@ def main(argv=None) -> int:
             print(f'loop: {topo} at {rate:g} Hz for {a.duration:g} s ...', flush=True)
             gc.disable()
             try:
-                results.setdefault(topo, {})[key] = run_one(topo, rate, a.duration, rtt_s)
+                results.setdefault(topo, {})[key] = run_one(topo, rate, a.duration, rtt_s, extra)
             except Exception as exc:  # noqa: BLE001 - report the case, keep the others
                 print(f'loop: {topo} at {rate:g} Hz failed: {exc!r}', flush=True)
                 results.setdefault(topo, {})[key] = {
@@ -366,7 +389,7 @@ def main(argv=None) -> int:
         'what': 'WINCH_RELVEL frame entering the bus -> the SERVO_CMD frame computed from it '
                 'leaving the bus (python-can-remote on 127.0.0.1); both ends timed in one process',
         'duration_s': a.duration, 'rtt_duration_s': rtt_s,
-        'controller_for_pairing': controller_params(0.0) | {'loop_rate_hz': 'per case'},
+        'controller_for_pairing': controller_params(0.0) | extra | {'loop_rate_hz': 'per case'},
         'scheduling': {'harness': harness_sched, 'can_server': f'SCHED_FIFO {HARNESS_PRIORITY}',
                        'nodes': 'realtime_priority of config/*.yaml'},
         'machine': {'cpus': os.cpu_count(), 'loadavg_after': [round(x, 2) for x in load],
@@ -377,7 +400,7 @@ def main(argv=None) -> int:
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(doc, indent=2) + '\n')
     hdr = (f"{'topology':<15}{'rate':>6}{'p50 ms':>9}{'p99 ms':>9}{'max ms':>9}{'missed':>8}"
-           f"{'unans.':>8}{'n':>8}{'rtt p50':>9}{'rtt p99':>9}{'rtt max':>9}{'stk p50':>9}{'stk p99':>9}")
+           f"{'unans.':>8}{'dev.late':>9}{'n':>8}{'rtt p50':>9}{'rtt p99':>9}{'rtt max':>9}{'stk p50':>9}{'stk p99':>9}")
     print(hdr)
     print('-' * len(hdr))
     for topo, by_rate in results.items():
@@ -386,7 +409,7 @@ def main(argv=None) -> int:
             k = r.get('stack_input_to_output') or {}
             f = lambda v: f'{v:9.3f}' if v is not None else f"{'-':>9}"  # noqa: E731
             print(f"{topo:<15}{rate:>6}{f(r['p50_ms'])}{f(r['p99_ms'])}{f(r['max_ms'])}"
-                  f"{str(r['missed']):>8}{str(r['unanswered']):>8}{r['n']:>8}{f(b['p50_ms'])}{f(b['p99_ms'])}"
+                  f"{str(r['missed']):>8}{str(r['unanswered']):>8}{str(r.get('device_late_sends', '-')):>9}{r['n']:>8}{f(b['p50_ms'])}{f(b['p99_ms'])}"
                   f"{f(b['max_ms'])}{f(k.get('p50_ms'))}{f(k.get('p99_ms'))}")
     print(f'wrote {a.out}')
     return 0
