@@ -35,6 +35,10 @@ SERVO_CMD frame handed to the bus, i.e. the control stack without the bus. On so
 the bus adds the kernel's two hops; here python-can-remote's relay adds its own.
 `device_late_sends`: trigger frames this process sent more than 1.5 periods after the
 previous one (the stand-in for hardware was late; such a gap can count as a missed period).
+`baseline_timer`: in the same window, a process at the control path's priority that only
+wakes once per loop period: `late_over_half_period` counts the wake-ups more than half a
+period late (a stall of the machine itself, which alone would make the loop miss a
+period), with its p99 and max lateness.
 `baseline_can_rtt`: in the same run, with the graph and the device traffic still
 running, a raw frame round trip on the same bus: this process sends an ID the DBC
 does not use, an echo process (one python-can-remote client, as a driver is) sends
@@ -83,6 +87,34 @@ while True:
     m = bus.recv(1.0)
     if m is not None and m.arbitration_id == 0x7F0 and not m.is_extended_id:
         bus.send(can.Message(arbitration_id=0x7F1, is_extended_id=False, data=m.data))
+'''
+
+
+# The machine's own timer floor, beside the loop in the same run: one more process at
+# the control path's priority does nothing but wake once per loop period (absolute
+# deadlines, a timed Event wait as the drivers' and devices' threads use) and counts the
+# wake-ups later than half a period, i.e. the stalls that alone would make the loop
+# miss a period. On this VM a bare sleeping FIFO process is now and then woken tens of
+# ms late (measured in isolation: max 44 ms in 30 s).
+TIMER = r'''
+import json, os, sys, threading, time
+rate, dur, prio = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
+os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
+period, ev = 1.0 / rate, threading.Event()
+t0 = time.monotonic(); k = 0; late = []
+while True:
+    k += 1
+    due = t0 + k * period
+    if due - t0 > dur:
+        break
+    w = due - time.monotonic()
+    if w > 0:
+        ev.wait(w)
+    late.append(time.monotonic() - due)
+late.sort()
+print(json.dumps({'wakeups': len(late), 'late_over_half_period': sum(x > 0.5 * period for x in late),
+                  'p99_late_ms': round(late[int(0.99 * (len(late) - 1))] * 1e3, 3),
+                  'max_late_ms': round(late[-1] * 1e3, 3)}), flush=True)
 '''
 
 
@@ -213,6 +245,8 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
             wait(lambda: probe.diag_times.get('controller', -1.0) > after, 10.0, 'controller diag')
             return probe.diag_int('controller', 'missed_periods', 0), probe.diag_times['controller']
         missed0, td0 = fresh_diag(time.monotonic())
+        timer = g.start_python('timer_baseline', ['-c', TIMER, str(rate_hz), str(duration_s),
+                                                  str(HARNESS_PRIORITY)])
         t0 = time.monotonic()
         # an input timeout (HOLD) under load is re-armed at once and counted: latency and
         # missed periods keep being measured in COMPENSATING
@@ -228,6 +262,9 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
                     pass
         t1 = time.monotonic()
         missed1, td1 = fresh_diag(t1)
+        wait(lambda: '"wakeups"' in timer.log_text(), 30.0, 'the timer baseline')
+        timer_floor = json.loads(next(line for line in timer.log_text().splitlines()
+                                      if line.startswith('{"wakeups"')))
         wait(lambda: probe.diag_times.get('servo_driver: CAN', -1.0) > t1, 10.0, 'servo_driver diag')
         servo_diag = probe.diag('servo_driver')
         stack = {k: float(servo_diag.get(f'input_to_output_{k}', 'nan'))   # KeyValue strings
@@ -311,6 +348,7 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
                     'window_s': round(t1 - t0, 2),
                     'rearms_after_hold': rearms, 'device_send_errors': devices.send_errors,
                     'stack_input_to_output': stack,
+                    'baseline_timer': timer_floor,
                     'baseline_can_rtt': stats_ms(rtts)})
         return res
     finally:
@@ -400,7 +438,7 @@ def main(argv=None) -> int:
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps(doc, indent=2) + '\n')
     hdr = (f"{'topology':<15}{'rate':>6}{'p50 ms':>9}{'p99 ms':>9}{'max ms':>9}{'missed':>8}"
-           f"{'unans.':>8}{'dev.late':>9}{'n':>8}{'rtt p50':>9}{'rtt p99':>9}{'rtt max':>9}{'stk p50':>9}{'stk p99':>9}")
+           f"{'unans.':>8}{'dev.late':>9}{'tmr.late':>9}{'n':>8}{'rtt p50':>9}{'rtt p99':>9}{'rtt max':>9}{'stk p50':>9}{'stk p99':>9}")
     print(hdr)
     print('-' * len(hdr))
     for topo, by_rate in results.items():
@@ -409,7 +447,7 @@ def main(argv=None) -> int:
             k = r.get('stack_input_to_output') or {}
             f = lambda v: f'{v:9.3f}' if v is not None else f"{'-':>9}"  # noqa: E731
             print(f"{topo:<15}{rate:>6}{f(r['p50_ms'])}{f(r['p99_ms'])}{f(r['max_ms'])}"
-                  f"{str(r['missed']):>8}{str(r['unanswered']):>8}{str(r.get('device_late_sends', '-')):>9}{r['n']:>8}{f(b['p50_ms'])}{f(b['p99_ms'])}"
+                  f"{str(r['missed']):>8}{str(r['unanswered']):>8}{str(r.get('device_late_sends', '-')):>9}{str((r.get('baseline_timer') or {}).get('late_over_half_period', '-')):>9}{r['n']:>8}{f(b['p50_ms'])}{f(b['p99_ms'])}"
                   f"{f(b['max_ms'])}{f(k.get('p50_ms'))}{f(k.get('p99_ms'))}")
     print(f'wrote {a.out}')
     return 0

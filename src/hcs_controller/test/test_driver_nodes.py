@@ -121,7 +121,9 @@ def test_winch_driver_publishes_and_counts(ros):
         dev.shutdown()
 
 
-def test_servo_driver_sends_sanitised_frames(ros):
+@pytest.fixture
+def servo_and_amp(ros):
+    """A running servo driver on its own virtual bus and the amplifier's end of it."""
     ctx, add, start = ros
     ch = f'nodes-{uuid.uuid4().hex}'
     drv = add(ServoDriver(context=ctx, parameter_overrides=bus_params(
@@ -129,41 +131,38 @@ def test_servo_driver_sends_sanitised_frames(ros):
     start()
     amp = can.Bus(interface='virtual', channel=ch)
     try:
-        for spool, mode, expect in ((0.25, 'COMPENSATING', 0.25), (math.nan, 'COMPENSATING', 0.0),
-                                    (7.0, 'COMPENSATING', 1.0), (0.5, 'STOP', 0.0)):
-            drv.on_command(ServoCommand(spool_command=spool, mode=mode))
-            msg = amp.recv(2.0)
-            assert msg is not None
-            d = CODEC.decode_message(msg)
-            assert d.name == 'SERVO_CMD'
-            assert d.signals['Servo_SpoolCommand'] == pytest.approx(expect, abs=1e-4)
-            assert d.signals['Servo_Mode'] == MODE_ENUM[mode]
-            assert d.signals['Servo_BrakeRelease'] == (1 if mode == 'COMPENSATING' else 0)
-        assert drv.core.non_finite == 1 and drv.core.clamped == 1
+        yield drv, amp
     finally:
         amp.shutdown()
 
 
-def test_servo_driver_reports_input_to_output_latency(ros):
-    ctx, add, start = ros
-    ch = f'nodes-{uuid.uuid4().hex}'
-    drv = add(ServoDriver(context=ctx, parameter_overrides=bus_params(
-        ch, watchdog_timeout_s=5.0, watchdog_resend_period_s=0.01, in_process_commands=False)))
-    start()
-    amp = can.Bus(interface='virtual', channel=ch)
-    try:
-        now_ns = drv.get_clock().now().nanoseconds
-        # two commands computed from measurements received 3 ms and 5 ms ago, one timer
-        # step (stamp 0: not counted) and one stamped in the future (a bad clock: rejected)
-        for stamp in (now_ns - 3_000_000, now_ns - 5_000_000, 0, now_ns + 10**9):
-            drv.on_command(ServoCommand(spool_command=0.1, mode='COMPENSATING',
-                                        measurement_stamp_ns=stamp))
-            assert amp.recv(2.0) is not None
-        st = drv.extra_diagnostics()[2]
-        assert st['input_to_output_n'] == 2 and st['input_to_output_rejected'] == 1
-        assert 3.0 <= st['input_to_output_p50_ms'] <= st['input_to_output_max_ms'] < 1000.0
-    finally:
-        amp.shutdown()
+def test_servo_driver_sends_sanitised_frames(servo_and_amp):
+    drv, amp = servo_and_amp
+    for spool, mode, expect in ((0.25, 'COMPENSATING', 0.25), (math.nan, 'COMPENSATING', 0.0),
+                                (7.0, 'COMPENSATING', 1.0), (0.5, 'STOP', 0.0)):
+        drv.on_command(ServoCommand(spool_command=spool, mode=mode))
+        msg = amp.recv(2.0)
+        assert msg is not None
+        d = CODEC.decode_message(msg)
+        assert d.name == 'SERVO_CMD'
+        assert d.signals['Servo_SpoolCommand'] == pytest.approx(expect, abs=1e-4)
+        assert d.signals['Servo_Mode'] == MODE_ENUM[mode]
+        assert d.signals['Servo_BrakeRelease'] == (1 if mode == 'COMPENSATING' else 0)
+    assert drv.core.non_finite == 1 and drv.core.clamped == 1
+
+
+def test_servo_driver_reports_input_to_output_latency(servo_and_amp):
+    drv, amp = servo_and_amp
+    now_ns = drv.get_clock().now().nanoseconds
+    # two commands computed from measurements received 3 ms and 5 ms ago, one timer
+    # step (stamp 0: not counted) and one stamped in the future (a bad clock: rejected)
+    for stamp in (now_ns - 3_000_000, now_ns - 5_000_000, 0, now_ns + 10**9):
+        drv.on_command(ServoCommand(spool_command=0.1, mode='COMPENSATING',
+                                    measurement_stamp_ns=stamp))
+        assert amp.recv(2.0) is not None
+    st = drv.extra_diagnostics()[2]
+    assert st['input_to_output_n'] == 2 and st['input_to_output_rejected'] == 1
+    assert 3.0 <= st['input_to_output_p50_ms'] <= st['input_to_output_max_ms'] < 1000.0
 
 
 def test_single_process_loads_node_yamls_before_the_callers_files():
