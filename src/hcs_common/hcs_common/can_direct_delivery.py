@@ -54,10 +54,9 @@ def _frame_writer(protocol):
                  | (P.IS_BRS if msg.bitrate_switch else 0)
                  | (P.IS_ESI if msg.error_state_indicator else 0))
         payload = head + pack(msg.timestamp, msg.arbitration_id, msg.dlc, flags) + bytes(msg.data)
-        n = len(payload)  # <= 79 bytes (CAN FD: 64 data): the 2-byte websocket header
-        frame = bytes([0x82, n]) + payload if n <= 125 else None
-        if frame is None:
-            return  # unreachable for CAN frames
+        # an unmasked binary websocket frame (server to client), as WebSocket.send_frame
+        n = len(payload)  # <= 79 bytes (CAN FD: 64 data bytes)
+        frame = (bytes([0x82, n]) if n <= 125 else bytes([0x82, 126]) + n.to_bytes(2, 'big')) + payload
         with send_lock:
             if ws.closed:
                 return
