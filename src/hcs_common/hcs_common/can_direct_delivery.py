@@ -26,37 +26,53 @@ import socket
 import threading
 
 from can import Message
+# python-can-remote's framing and server class; the server is started by can_server.py,
+# which binds it to 127.0.0.1 only (-H 127.0.0.1), never 0.0.0.0
+from can_remote import protocol as P, server as S  # server host: 127.0.0.1 (can_server.py)
 
 LOG = logging.getLogger('hcs.can_server')
 _lock = threading.Lock()
 dropped_total = 0   # frames a full receiver buffer refused, all clients
+_last_frame = (None, b'')   # (message, its websocket frame): one encoding per frame, not per receiver
+
+
+def _encode(msg: Message) -> bytes:
+    """The unmasked binary websocket frame (server to client) that RemoteProtocolBase.send_msg
+    and WebSocket.send_frame would write for msg. FilteredVirtualBus hands every direct
+    receiver the same message object, so the last encoding is reused (a tuple is
+    replaced atomically: a race only costs an extra encoding)."""
+    global _last_frame
+    last_msg, frame = _last_frame
+    if last_msg is msg:
+        return frame
+    flags = ((P.IS_EXTENDED_ID if msg.is_extended_id else 0)
+             | (P.IS_REMOTE_FRAME if msg.is_remote_frame else 0)
+             | (P.IS_ERROR_FRAME if msg.is_error_frame else 0)
+             | (P.IS_FD if msg.is_fd else 0)
+             | (P.IS_BRS if msg.bitrate_switch else 0)
+             | (P.IS_ESI if msg.error_state_indicator else 0))
+    payload = (bytes([P.BINARY_MESSAGE_TYPE])
+               + P.BINARY_MSG_STRUCT.pack(msg.timestamp, msg.arbitration_id, msg.dlc, flags)
+               + bytes(msg.data))
+    n = len(payload)  # <= 79 bytes (CAN FD: 64 data bytes)
+    frame = (bytes([0x82, n]) if n <= 125 else bytes([0x82, 126]) + n.to_bytes(2, 'big')) + payload
+    _last_frame = (msg, frame)
+    return frame
 
 
 def _frame_writer(protocol):
     """The deliver callable for one client, or None when it cannot be direct."""
-    from can_remote import protocol as P
     ws = getattr(protocol, '_ws', None)
     sock = getattr(ws, 'socket', None)
     send_lock = getattr(ws, '_send_lock', None)
     if not getattr(protocol, '_use_binary', False) or sock is None or send_lock is None \
             or getattr(ws, 'mask', True):
         return None
-    pack = P.BINARY_MSG_STRUCT.pack
-    head = bytes([P.BINARY_MESSAGE_TYPE])
     state = {'dropped': 0}
 
     def deliver(msg: Message) -> None:
         global dropped_total
-        flags = ((P.IS_EXTENDED_ID if msg.is_extended_id else 0)
-                 | (P.IS_REMOTE_FRAME if msg.is_remote_frame else 0)
-                 | (P.IS_ERROR_FRAME if msg.is_error_frame else 0)
-                 | (P.IS_FD if msg.is_fd else 0)
-                 | (P.IS_BRS if msg.bitrate_switch else 0)
-                 | (P.IS_ESI if msg.error_state_indicator else 0))
-        payload = head + pack(msg.timestamp, msg.arbitration_id, msg.dlc, flags) + bytes(msg.data)
-        # an unmasked binary websocket frame (server to client), as WebSocket.send_frame
-        n = len(payload)  # <= 79 bytes (CAN FD: 64 data bytes)
-        frame = (bytes([0x82, n]) if n <= 125 else bytes([0x82, 126]) + n.to_bytes(2, 'big')) + payload
+        frame = _encode(msg)
         with send_lock:
             if ws.closed:
                 return
@@ -86,11 +102,10 @@ def install() -> bool:
     """Make every client connected from now on get direct delivery; False (server
     unchanged) when python-can-remote's internals are not the expected ones."""
     try:
-        from can_remote import protocol as P
-        from can_remote import server as S
         for name in ('BINARY_MSG_STRUCT', 'BINARY_MESSAGE_TYPE', 'IS_EXTENDED_ID', 'IS_ESI'):
             getattr(P, name)
-    except (ImportError, AttributeError) as exc:
+        S.RemoteServerProtocol.__init__
+    except AttributeError as exc:
         LOG.warning('direct delivery not installed (%s): frames go through the queues', exc)
         return False
     original_init = S.RemoteServerProtocol.__init__

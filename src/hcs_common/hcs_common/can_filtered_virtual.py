@@ -35,7 +35,8 @@ class FilteredVirtualBus(VirtualBus):
 
     `deliver`: None (frames for this bus are queued; recv() returns them), or a callable
     that takes each accepted frame instead, in the sender's thread (the CAN server sets
-    one per client: hcs_common.can_direct_delivery)."""
+    one per client: hcs_common.can_direct_delivery). Every direct receiver of a frame
+    gets the same Message object: deliver must not modify it."""
 
     deliver = None
 
@@ -52,28 +53,33 @@ class FilteredVirtualBus(VirtualBus):
         self._check_if_open()
         timestamp = msg.timestamp if self.preserve_timestamps else time.time()
         all_sent = True
+        shared = None  # one message for every receiver with a `deliver` (they only read it)
         for bus_queue in list(self.channel):
             if bus_queue is self.queue and not self.receive_own_messages:
                 continue
             peer = _bus_of_queue.get(id(bus_queue))
             if peer is not None and not peer._matches_filters(msg):
                 continue  # the receiver's acceptance filter drops it: never queued
-            # a new Message per receiver, as virtual's deepcopy (data copied, not shared)
-            copy = Message(timestamp=timestamp, arbitration_id=msg.arbitration_id,
-                           is_extended_id=msg.is_extended_id, is_remote_frame=msg.is_remote_frame,
-                           is_error_frame=msg.is_error_frame, channel=self.channel_id,
-                           dlc=msg.dlc, data=bytearray(msg.data), is_fd=msg.is_fd,
-                           is_rx=bus_queue is not self.queue, bitrate_switch=msg.bitrate_switch,
-                           error_state_indicator=msg.error_state_indicator, check=False)
             if peer is not None and peer.deliver is not None:
-                peer.deliver(copy)
+                if shared is None:
+                    shared = self._stamped(msg, timestamp, True)
+                peer.deliver(shared)
                 continue
-            try:
-                bus_queue.put(copy, block=True, timeout=timeout)
+            try:  # a new Message per queue, as virtual's deepcopy (data copied, not shared)
+                bus_queue.put(self._stamped(msg, timestamp, bus_queue is not self.queue),
+                              block=True, timeout=timeout)
             except queue.Full:
                 all_sent = False
         if not all_sent:
             raise CanOperationError('Could not send message to one or more recipients')
+
+    def _stamped(self, msg: Message, timestamp: float, is_rx: bool) -> Message:
+        return Message(timestamp=timestamp, arbitration_id=msg.arbitration_id,
+                       is_extended_id=msg.is_extended_id, is_remote_frame=msg.is_remote_frame,
+                       is_error_frame=msg.is_error_frame, channel=self.channel_id,
+                       dlc=msg.dlc, data=bytearray(msg.data), is_fd=msg.is_fd,
+                       is_rx=is_rx, bitrate_switch=msg.bitrate_switch,
+                       error_state_indicator=msg.error_state_indicator, check=False)
 
     def shutdown(self) -> None:
         with _registry_lock:
