@@ -61,7 +61,7 @@ from pathlib import Path
 import can
 import numpy as np
 
-from hcs_common.can_bus import no_delay
+from hcs_common.can_bus import open_bus
 from hcs_common.can_codec import CanCodec
 from hcs_common.graph import Graph, repo_root
 from hcs_controller.drivers.device_sim import DeviceEmulator, FrameRecorder
@@ -78,11 +78,10 @@ TARGETS = {'200': {'separate_p99_ms': 2.0, 'single_process_p99_ms': 1.0, 'missed
 
 ECHO = r'''
 import sys, can
-from hcs_common.can_bus import no_delay
+from hcs_common.can_bus import open_bus
 from hcs_common.realtime import apply_to_process
 apply_to_process(int(sys.argv[2]))
-bus = no_delay(can.Bus(interface='remote', channel=sys.argv[1],
-                       can_filters=[{'can_id': 0x7F0, 'can_mask': 0x7FF, 'extended': False}]))
+bus = open_bus('remote', sys.argv[1], can_filters=[{'can_id': 0x7F0, 'can_mask': 0x7FF, 'extended': False}])
 while True:
     m = bus.recv(1.0)
     if m is not None and m.arbitration_id == 0x7F0 and not m.is_extended_id:
@@ -158,6 +157,18 @@ def controller_params(rate_hz: float) -> dict:
             'mru_timeout_s': WATCHDOG_S, 'sensor_timeout_s': WATCHDOG_S}
 
 
+def param_value(text: str):
+    """A --set value as the parameter type it spells: bool, int, float, else string."""
+    if text.lower() in ('true', 'false'):
+        return text.lower() == 'true'
+    for conv in (int, float):
+        try:
+            return conv(text)
+        except ValueError:
+            pass
+    return text
+
+
 def stats_ms(x) -> dict:
     a = np.asarray(x, float) * 1e3
     if a.size == 0:
@@ -198,11 +209,9 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
         codec = CanCodec()
         # each client's acceptance filters make the server forward it only what it reads
         # (the devices read nothing; the drivers filter by config/*.yaml)
-        devices = DeviceEmulator(no_delay(can.Bus(interface='remote', channel=url,
-                                                  can_filters=codec.acceptance_filters(()))), codec)
+        devices = DeviceEmulator(open_bus('remote', url, can_filters=codec.acceptance_filters(())), codec)
         devices.generators['WINCH_RELVEL'] = lambda seq: {'RelVel_Velocity': code_value(seq)}
-        recorder = FrameRecorder(no_delay(can.Bus(interface='remote', channel=url,
-                                                  can_filters=codec.acceptance_filters(('SERVO_CMD',)))),
+        recorder = FrameRecorder(open_bus('remote', url, can_filters=codec.acceptance_filters(('SERVO_CMD',))),
                                  ('SERVO_CMD',), codec)
         sent: list[tuple[float, int]] = []
         lock = threading.Lock()
@@ -272,8 +281,8 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
         stack['n'] = int(stack['n']) if stack['n'] == stack['n'] else 0
         # --- baseline: raw round trip on the same bus, graph and device traffic still on
         echo = g.start_python('can_echo', ['-c', ECHO, url, str(HARNESS_PRIORITY)])
-        rtt_bus = no_delay(can.Bus(interface='remote', channel=url,
-                                   can_filters=[{'can_id': ECHO_ID_BACK, 'can_mask': 0x7FF, 'extended': False}]))
+        rtt_bus = open_bus('remote', url,
+                           can_filters=[{'can_id': ECHO_ID_BACK, 'can_mask': 0x7FF, 'extended': False}])
 
         def echo_ready():
             rtt_bus.send(can.Message(arbitration_id=ECHO_ID_OUT, is_extended_id=False, data=b'ping'))
@@ -387,7 +396,7 @@ def main(argv=None) -> int:
     ap.add_argument('--rtt-duration', type=float, default=None,
                     help='baseline round-trip measurement per case [s] (default: min(duration, 10))')
     ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
-                    help='controller parameter for every case (e.g. input_thread=false); repeatable')
+                    help='controller parameter for every case (e.g. trigger=timer); repeatable')
     ap.add_argument('--out', type=Path, default=OUT)
     a = ap.parse_args(argv)
     extra = {}
@@ -395,14 +404,7 @@ def main(argv=None) -> int:
         key, sep, text = item.partition('=')
         if not sep or not key:
             ap.error(f'--set expects KEY=VALUE, got {item!r}')
-        low = text.lower()
-        extra[key] = True if low == 'true' else False if low == 'false' else text
-        for conv in (int, float):
-            try:
-                extra[key] = conv(text)
-                break
-            except ValueError:
-                pass
+        extra[key] = param_value(text)
     rtt_s = a.rtt_duration if a.rtt_duration is not None else min(a.duration, 10.0)
     results: dict = {}
     for topo in a.topologies:

@@ -8,8 +8,8 @@ is refused with exit 2). From config/can_server.yaml (see the reasons there): th
 each client gets inside the server (`bus_interface`, default `filtered_virtual`:
 hcs_common.can_filtered_virtual; -i on the command line overrides), whether frames are
 written to the receivers by the sender's thread (`direct_delivery`:
-hcs_common.can_direct_delivery), the GIL switch interval and the SCHED_FIFO priority (hcs_common.realtime; --rt-priority N
-overrides, 0 = time-shared). Clients should open their bus with acceptance filters
+hcs_common.can_direct_delivery), the GIL switch interval and the SCHED_FIFO priority
+(hcs_common.realtime; --rt-priority N overrides, 0 = time-shared). Clients should open their bus with acceptance filters
 (CanCodec.acceptance_filters): the server then queues each client only the frames it
 reads.
 """
