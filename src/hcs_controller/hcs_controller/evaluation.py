@@ -52,6 +52,8 @@ from hcs_common import metrics as M
 
 from .law import HeaveControlLaw
 
+SATURATED = 0.999          # |spool| at or above this is full opening
+
 
 def law_settings_for(scenario, **overrides) -> dict:
     """Law settings of config/controller.yaml with the scenario's setpoint and ramp."""
@@ -127,13 +129,12 @@ def figures(result, scenario, reference=None) -> dict:
     out.update(_capacity_figures(result, scenario, win))
     out['max_abs_output'] = np.max(np.abs(result.output), axis=-1)
     # share of the compensating time at full spool opening (the winch at its capacity)
-    sat = np.abs(result.output[:, comp]) >= 0.999 if comp.any() else np.zeros((rel.shape[0], 1), bool)
+    sat = np.abs(result.output[:, comp]) >= SATURATED if comp.any() else np.zeros((rel.shape[0], 1), bool)
     out['saturated_fraction'] = np.mean(sat, axis=-1)
     out['max_output_step'] = np.max(np.abs(np.diff(result.output, axis=-1)), axis=-1)
     return out
 
 
-SATURATED = 0.999          # |spool| at or above this is full opening
 HIGH_PASS_RADPS = 4.0
 
 
