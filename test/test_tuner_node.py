@@ -26,8 +26,6 @@ from hcs_msgs.msg import ControllerStatus, MruMotion, TuningReport  # noqa: E402
 TIMEOUT = 30.0
 OPT = np.array([4.0, 30.0, 0.1])
 POOR = (9.0, 90.0, 0.4)
-LATE_S = 2.05     # 'late' controller: status shows the gains after this (> confirm_timeout_s 2 s,
-                  # < confirm timeout + first retry back-off 0.3 s)
 
 
 class QuadraticModel:
@@ -50,13 +48,21 @@ class FakeController(Node):
         super().__init__('controller', context=context)
         for k, v in zip(('kp', 'ki', 'kd'), POOR):
             self.declare_parameter(k, v)
-        self.behaviour = 'accept'       # accept | reject | lie | late
+        self.behaviour = 'accept'       # accept | reject | lie | late | slow_answer
         self.mode = 'COMPENSATING'
         self.applied = POOR
         self.requests = []
         self.add_on_set_parameters_callback(self._on_set)
         self.pub = self.create_publisher(ControllerStatus, '/hcs/controller/status', 10)
         self.create_timer(0.05, self._status)
+        # 'late': the status shows applied gains only once the tuner has reported that
+        # its confirmation timed out (a fixed delay raced the tuner's own service latency)
+        self._pending = None
+        self.create_subscription(TuningReport, '/hcs/tuner/report', self._on_report, 100)
+
+    def _on_report(self, msg):
+        if self._pending is not None and 'still shows' in msg.reason:
+            self.applied, self._pending = self._pending, None
 
     def _on_set(self, params):
         self.requests.append({p.name: p.value for p in params})
@@ -67,9 +73,10 @@ class FakeController(Node):
         if self.behaviour == 'accept':
             self.applied = new
         elif self.behaviour == 'late':      # applied, but its status shows it only later
-            t = threading.Timer(LATE_S, lambda: setattr(self, 'applied', new))
-            t.daemon = True
-            t.start()
+            self._pending = new
+        elif self.behaviour == 'slow_answer':   # applied at once, answered after the tuner gave up
+            self.applied = new
+            time.sleep(1.5)                     # > service_timeout_s 1.0 of the fixture
         return SetParametersResult(successful=True)
 
     def _status(self):
@@ -206,6 +213,18 @@ def test_a_late_confirmation_is_counted_as_applied(graph):
     # (no assertion on the back-off: the GA keeps improving and its next push to this
     # late controller times out again)
     assert tuner.pushes_confirmed_late >= 1 or applied.reason.startswith('pushed')
+
+
+def test_a_push_whose_answer_comes_too_late_is_counted_when_the_status_shows_it(graph):
+    """The controller applies the gains but its parameter service answers after the
+    tuner's service timeout: reported as no answer, then counted as applied from the
+    status."""
+    reports, tuner = graph['reports'], graph['tuner']
+    ctl = attach_controller(graph, behaviour='slow_answer')
+    feed_sea(graph['mru'])
+    wait_for(lambda: any('no answer' in x.reason for x in reports), TIMEOUT, what='service timeout')
+    wait_for(lambda: any(x.applied for x in reports), TIMEOUT, what='confirmation from the status')
+    assert ctl.applied != POOR and tuner.pushes_confirmed_late >= 1
 
 
 def test_no_push_outside_compensating(graph):

@@ -347,6 +347,10 @@ class TunerNode(Node):
         future.add_done_callback(lambda _f: done.set())
         if not done.wait(self.p['service_timeout_s']):
             future.cancel()
+            # the request may have been applied and only its answer be late or lost: as
+            # after a confirmation timeout, a status that shows these gains counts them
+            with self._lock:
+                self._unconfirmed = (kp, ki, kd)
             return False, f"no answer from '{self.p['controller_node']}' within {self.p['service_timeout_s']} s"
         try:
             result = future.result().result
