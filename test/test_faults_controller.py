@@ -16,9 +16,11 @@ import time
 import can
 import pytest
 
+from hcs_common import realtime
 from hcs_common.can_codec import CanCodec
 from hcs_common.graph import CanServer, Graph
-from hcs_controller.drivers.device_sim import DeviceEmulator, FrameRecorder
+from hcs_controller.drivers.device_process import DeviceProcess
+from hcs_controller.drivers.device_sim import FrameRecorder
 from hcs_controller.drivers.servo import MODE_ENUM
 
 pytestmark = pytest.mark.graph
@@ -49,6 +51,8 @@ class Rig:
         self.graph.start_can()
         self.start_nodes()
         self.probe = Probe(self.graph.domain.domain_id)
+        # this process stamps the SERVO_CMD frames: its collector must not hold them
+        self._resume_collector = realtime.pause_collector()
         self.open_can()
 
     def start_nodes(self):
@@ -69,24 +73,25 @@ class Rig:
         url = self.graph.can.url
         # acceptance filters: the server forwards these clients only what they read
         # (the devices nothing, the recorder SERVO_CMD)
-        self.devices = DeviceEmulator(can.Bus(interface='remote', channel=url,
-                                              can_filters=CODEC.acceptance_filters(())))
+        # the devices in a process of their own: this one's collector and executor
+        # would hold them up (device_process.py)
+        self.devices = DeviceProcess(url, can_filters=CODEC.acceptance_filters(()))
         self.devices.set('WINCH_RELVEL', RelVel_Velocity=0.0)
         self.recorder = FrameRecorder(can.Bus(interface='remote', channel=url,
                                               can_filters=CODEC.acceptance_filters(('SERVO_CMD',)))).start()
         self.devices.start(RATES, rt_priority=DEVICE_PRIORITY)
 
     def close_can(self):
-        self.devices.stop()
+        self.devices.close()
         self.recorder.stop()
-        for bus in (self.devices.bus, self.recorder.bus):
-            try:
-                bus.shutdown()
-            except Exception:  # noqa: BLE001 - server already gone
-                pass
+        try:
+            self.recorder.bus.shutdown()
+        except Exception:  # noqa: BLE001 - server already gone
+            pass
 
     def close(self):
         self.close_can()
+        self._resume_collector()
         self.probe.close()
         codes = self.graph.stop_all()
         self.graph.domain.release()
@@ -253,12 +258,17 @@ def test_garbage_frames_between_valid_ones_change_nothing(rig):
     expect = sum(1 for m in garbage if not m.is_extended_id and m.arbitration_id in winch_ids)
     assert expect > 0
     before = rig.probe.diag_int('winch_sensor_driver: CAN', 'rejected_total', 0)
+    rig.devices.stats(reset_gaps=True)
     t0 = time.monotonic()
     for msg in garbage:
         rig.devices.send_raw(msg)
         time.sleep(0.01)
     time.sleep(0.3)
-    assert rig.mode() == 'COMPENSATING', rig.status().faults
+    # were the emulated devices themselves late by more than the watchdog's timeout, a
+    # HOLD would be the harness's doing: the message says how late they were
+    late_ms = 1000 * max(rig.devices.stats()['max_late_s'].values(), default=0.0)
+    print(f'[{rig.topology}] garbage: devices at most {late_ms:.1f} ms late')
+    assert rig.mode() == 'COMPENSATING', (rig.status().faults, f'devices {late_ms:.1f} ms late')
     frames = rig.recorder.since(t0)
     assert frames
     for _t, d in frames:

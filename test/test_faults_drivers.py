@@ -14,10 +14,11 @@ import time
 import can
 import pytest
 
-from hcs_common import paths
+from hcs_common import paths, realtime
 from hcs_common.can_codec import CanCodec
 from hcs_common.graph import CanServer, Graph
-from hcs_controller.drivers.device_sim import DeviceEmulator, FrameRecorder
+from hcs_controller.drivers.device_process import DeviceProcess
+from hcs_controller.drivers.device_sim import FrameRecorder
 from hcs_controller.drivers.servo import MODE_ENUM
 
 pytestmark = pytest.mark.graph
@@ -41,14 +42,17 @@ class Rig:
             over = {'can_acceptance_filter': False} if exe == 'winch_sensor_driver' else None
             self.graph.start('hcs_controller', exe, f'{exe}.yaml', over, can=True)
         self.probe = Probe(self.graph.domain.domain_id)
+        # this process stamps the SERVO_CMD frames: its collector must not hold them
+        self._resume_collector = realtime.pause_collector()
         self.open_can()
 
     def open_can(self):
         url = self.graph.can.url
         # acceptance filters: the server forwards these clients only what they read
         # (the devices nothing, the recorder SERVO_CMD)
-        self.devices = DeviceEmulator(can.Bus(interface='remote', channel=url,
-                                              can_filters=CODEC.acceptance_filters(())))
+        # the devices in a process of their own: this one's collector and executor
+        # would hold them up (device_process.py)
+        self.devices = DeviceProcess(url, can_filters=CODEC.acceptance_filters(()))
         self.recorder = FrameRecorder(can.Bus(interface='remote', channel=url,
                                               can_filters=CODEC.acceptance_filters(('SERVO_CMD',)))).start()
         self.devices.start({'MRU_HEAVE': 100, 'MRU_ATTITUDE': 100, 'MRU_RATES': 100,
@@ -56,16 +60,16 @@ class Rig:
                             'ESTOP': 10}, rt_priority=DEVICE_PRIORITY)
 
     def close_can(self):
-        self.devices.stop()
+        self.devices.close()
         self.recorder.stop()
-        for bus in (self.devices.bus, self.recorder.bus):
-            try:
-                bus.shutdown()
-            except Exception:  # noqa: BLE001 - the server may be gone already
-                pass
+        try:
+            self.recorder.bus.shutdown()
+        except Exception:  # noqa: BLE001 - the server may be gone already
+            pass
 
     def close(self):
         self.close_can()
+        self._resume_collector()
         self.probe.close()
         codes = self.graph.stop_all()
         self.graph.domain.release()

@@ -75,3 +75,20 @@ def freeze_heap() -> int:
     gc.collect()
     gc.freeze()
     return gc.get_freeze_count()
+
+
+def pause_collector():
+    """Freeze the heap and switch the cyclic collector off; returns the function that
+    switches it back on (and unfreezes). For a process that stamps frames against a
+    graph under test (a test's recorder): pytest's heap grows with every recorded
+    frame, and a full collection of it held every thread of the test process for up
+    to 140 ms here. Refcounting still frees everything acyclic meanwhile."""
+    was_enabled = gc.isenabled()
+    freeze_heap()
+    gc.disable()
+
+    def resume() -> None:
+        gc.unfreeze()
+        if was_enabled:
+            gc.enable()
+    return resume
