@@ -3,6 +3,10 @@ other nodes stay time-shared, and a refused or invalid priority is reported, not
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -23,7 +27,18 @@ def thread_policies(pid: int) -> set[tuple[str, int]]:
     return out
 
 
+def fifo_permitted() -> bool:
+    """Whether this machine lets a process of ours run SCHED_FIFO (CAP_SYS_NICE or an
+    RLIMIT_RTPRIO); tried in a child, so this process keeps its policy."""
+    code = ('import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))')
+    return subprocess.run([sys.executable, '-c', code], capture_output=True).returncode == 0
+
+
 def test_control_path_is_sched_fifo(tmp_path):
+    if not fifo_permitted():
+        # the refusal is reported and is not fatal: the next test
+        pytest.skip('this machine refuses SCHED_FIFO to our processes (no CAP_SYS_NICE, '
+                    'RLIMIT_RTPRIO 0)')
     with Graph(tmp_path) as g:
         can = g.start_can()   # config/can_server.yaml
         wait_for(lambda: thread_policies(can.pid) == {('SCHED_FIFO', 50)}, 10.0, what='CAN server FIFO')
@@ -39,6 +54,23 @@ def test_control_path_is_sched_fifo(tmp_path):
             assert pols == {('SCHED_FIFO', 50)}, (proc.name, pols)
         wait_for(lambda: 'scheduling: SCHED_OTHER' in low.log_text(), 30.0, what='servo_driver scheduling')
         assert thread_policies(low.pid) == {('SCHED_OTHER', 0)}
+
+
+def test_a_refused_priority_is_reported_and_the_node_runs(tmp_path):
+    if fifo_permitted():
+        if shutil.which('capsh') is None:
+            pytest.skip('SCHED_FIFO is permitted here and capsh (to take it away) is missing')
+        prefix = ['capsh', '--drop=cap_sys_nice', '--', '-c', 'exec "$0" "$@"']
+    else:
+        prefix = []   # this machine refuses it already
+    with Graph(tmp_path) as g:
+        g.start_can(rt_priority=0)
+        drv = g.start('hcs_controller', 'winch_sensor_driver', 'winch_sensor_driver.yaml', can=True,
+                      prefix=prefix)
+        wait_for(lambda: 'scheduling: denied' in drv.log_text(), 30.0, what='the refusal in the log')
+        assert thread_policies(drv.pid) == {('SCHED_OTHER', 0)}
+        time.sleep(1.0)
+        assert drv.alive(), drv.log_text()[-2000:]
 
 
 def test_can_server_priority_can_be_overridden(tmp_path):

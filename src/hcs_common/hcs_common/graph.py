@@ -214,9 +214,11 @@ class Graph:
 
     def start(self, package: str, exe: str, params_file: str | None = None,
               params: dict | None = None, name: str | None = None,
-              extra_args: list[str] | None = None, can: bool = False) -> ManagedProcess:
+              extra_args: list[str] | None = None, can: bool = False,
+              prefix: list[str] | None = None) -> ManagedProcess:
+        """prefix: a command the node runs under (e.g. capsh dropping a capability)."""
         name = name or exe
-        argv = [str(self.executable(package, exe))]
+        argv = list(prefix or []) + [str(self.executable(package, exe))]
         argv += list(extra_args or [])
         ros_args = []
         if params_file:
