@@ -49,6 +49,7 @@ controller:
     supply_pressure_max_pa: 35000000.0
     diagnostics_period_s: 1.0
     realtime_priority: 50          # SCHED_FIFO of the process (hcs_common.realtime); 0 = time-shared
+    executor: events               # events: rclpy EventsExecutor (half the CPU per callback) | single
 
 # Default gains (kp 0.1, ki 10, kd 0.05 at 20 m rope, kd scheduled ~ rope length,
 # derivative filter 0.04 s, on the measurement): chosen on the plant core by batch sweeps

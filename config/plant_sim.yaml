@@ -33,5 +33,6 @@ plant_sim:
     deck_range_noise_mps: 0.0      # its range-rate noise (std)
     realtime_priority: 40          # SCHED_FIFO below the control path (50): the plant stands for
                                    # hardware, the GA tuner and the recorder must not stall it
+    executor: events               # events: rclpy EventsExecutor (half the CPU per callback) | single
     pressure_noise_pa: 0.0
     fault_inject_nan_at_s: -1.0    # test hook: state made NaN at this sim time (< 0 = off)

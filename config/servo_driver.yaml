@@ -12,6 +12,7 @@ servo_driver:
     reconnect_backoff_s: 0.2  # first retry delay after a bus error, doubling to 5 s
     diagnostics_period_s: 1.0
     realtime_priority: 50       # SCHED_FIFO of the process: on the loop's path (0 = time-shared)
+    executor: events               # events: rclpy EventsExecutor (half the CPU per callback) | single
     # no /hcs/servo/command for 10 control periods at 200 Hz -> spool 0, brake engaged
     watchdog_timeout_s: 0.05
     watchdog_resend_period_s: 0.01  # safe frames at 100 Hz while tripped

@@ -12,6 +12,7 @@ winch_sensor_driver:
     reconnect_backoff_s: 0.2  # first retry delay after a bus error, doubling to 5 s
     diagnostics_period_s: 1.0
     realtime_priority: 50       # SCHED_FIFO of the process: on the loop's path (0 = time-shared)
+    executor: events               # events: rclpy EventsExecutor (half the CPU per callback) | single
     # encoder/pressure missing for more than 10 relvel frames (50 ms at 200 Hz) make the
     # winch sample invalid (counted in frames: a stall of the whole bus is a timeout)
     stale_after_frames: 10

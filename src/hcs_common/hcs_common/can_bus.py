@@ -15,6 +15,8 @@ import time
 
 import can
 
+from hcs_common.can_batch_send import batch_writer
+
 
 class BusConfigError(ValueError):
     pass
@@ -65,6 +67,7 @@ class SupervisedBus:
         self._opener = opener
         self._lock = threading.Lock()
         self._bus: can.BusABC | None = None
+        self._writer = self._writer_for = None   # can_batch_send writer, per opened bus
         self._backoff0 = reconnect_backoff_s
         self._backoff = reconnect_backoff_s
         self._max_backoff = max_backoff_s
@@ -123,6 +126,34 @@ class SupervisedBus:
                 self.tx_failed += 1
                 self._fail(exc)
                 return False
+
+    def send_many(self, msgs: list[can.Message], timeout: float = 0.01) -> int:
+        """Send msgs in order; the number sent. On python-can-remote they go out in one
+        write (can_batch_send); on any other bus frame by frame. A failure counts every
+        frame not sent in tx_failed and is a bus error, as in send."""
+        if not msgs:
+            return 0
+        with self._lock:
+            if not self._ensure_open():
+                self.tx_failed += len(msgs)
+                return 0
+            bus = self._bus
+            if self._writer_for is not bus:
+                self._writer, self._writer_for = batch_writer(bus), bus
+            sent = 0
+            try:
+                if self._writer is not None:
+                    self._writer(msgs)
+                    sent = len(msgs)
+                else:
+                    for m in msgs:
+                        bus.send(m, timeout=timeout)
+                        sent += 1
+            except Exception as exc:  # noqa: BLE001
+                self._fail(exc)
+            self.tx += sent
+            self.tx_failed += len(msgs) - sent
+            return sent
 
     def recv(self, timeout: float = 0.1) -> can.Message | None:
         bus = self._bus

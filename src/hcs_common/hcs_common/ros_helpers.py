@@ -13,6 +13,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.parameter import Parameter
 
 OK = DiagnosticStatus.OK
@@ -187,11 +188,34 @@ def apply_realtime(nodes) -> str | None:
     return status
 
 
-def run_nodes(factories: list[Callable[[], object]], args=None, executor_cls=SingleThreadedExecutor) -> int:
-    """rclpy.init, build the nodes, spin them on one executor, shut down cleanly.
+EXECUTORS = ('events', 'single')
+EXECUTOR_PARAM = ParamSpec(
+    'executor', 'string',
+    'events: rclpy.experimental.EventsExecutor (about half the CPU per callback of the '
+    'default executor, measured on the controller: 68 -> 33 % of a core) | single: '
+    'rclpy SingleThreadedExecutor', read_only=True)
 
-    SIGINT/SIGTERM end the spin without a traceback. A ParameterConfigError or a
-    config error raised by a factory prints one clear line and returns 2."""
+
+def executor_kind(nodes) -> str:
+    """The executor the nodes' `executor` parameters name ('single' when none declares
+    one); nodes sharing a process must agree."""
+    declared = [getattr(n, 'p', None) or getattr(n, 'params', None) or {} for n in nodes]
+    kinds = {d['executor'] for d in declared if 'executor' in d}
+    bad = kinds - set(EXECUTORS)
+    if bad:
+        raise ValueError(f'parameter executor: {", ".join(sorted(bad))} is not one of {", ".join(EXECUTORS)}')
+    if len(kinds) > 1:
+        raise ValueError(f'parameter executor: nodes in one process name {" and ".join(sorted(kinds))}')
+    return kinds.pop() if kinds else 'single'
+
+
+def run_nodes(factories: list[Callable[[], object]], args=None) -> int:
+    """rclpy.init, build the nodes, spin them on one executor (their `executor`
+    parameter), shut down cleanly.
+
+    SIGINT/SIGTERM end the spin without a traceback, also when they come while the
+    nodes are still being built. A ParameterConfigError or a config error raised by a
+    factory prints one clear line and returns 2."""
     rclpy.init(args=args)
     nodes = []
     rc = 0
@@ -199,16 +223,33 @@ def run_nodes(factories: list[Callable[[], object]], args=None, executor_cls=Sin
         try:
             for make in factories:
                 nodes.append(make())
+            kind = executor_kind(nodes)
         except (ParameterConfigError, ValueError, FileNotFoundError) as exc:
             print(f'[hcs] configuration error: {exc}', file=sys.stderr, flush=True)
             return 2
+        if not rclpy.ok():
+            return rc   # SIGINT landed while the nodes were built: its handler shut rclpy down
         apply_realtime(nodes)
-        executor = executor_cls()
+        if kind == 'events':
+            from rclpy.experimental import EventsExecutor
+            executor = EventsExecutor()
+        else:
+            executor = SingleThreadedExecutor()
         for n in nodes:
             executor.add_node(n)
-        executor.spin()
+        if kind == 'events':
+            # EventsExecutor.spin() of Jazzy rclpy 7.1.5 runs no timers and does not
+            # return on shutdown; spin_once in a loop does both (as the recorder does)
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+        else:
+            executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RCLError:
+        if rclpy.ok():
+            raise
+        # the same, between that check and the executor's construction
     finally:
         for n in nodes:
             closer = getattr(n, 'close', None)

@@ -115,6 +115,9 @@ SETTINGS: tuple[Setting, ...] = (
     Setting('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0, scope='node'),
     Setting('realtime_priority', 'int', 'SCHED_FIFO priority of the process (hcs_common.realtime); '
             '0 = time-shared', 0, 99, scope='node'),
+    Setting('executor', 'string', 'events: rclpy EventsExecutor (lower CPU per callback) | single: '
+            'SingleThreadedExecutor (hcs_common.ros_helpers.run_nodes)', choices=('events', 'single'),
+            scope='node'),
 )
 
 BY_NAME = {s.name: s for s in SETTINGS}

@@ -24,8 +24,8 @@ from rclpy.node import Node
 
 from hcs_common.can_bus import SupervisedBus
 from hcs_common.can_codec import CanCodec
-from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, ParamSpec,
-                                    declare_parameters, diag_status, finite_guard, run_nodes)
+from hcs_common.ros_helpers import (EXECUTOR_PARAM, ERROR, OK, WARN, DiagnosticsPublisher,
+                                    ParamSpec, declare_parameters, diag_status, finite_guard, run_nodes)
 from hcs_msgs.msg import PlantTruth
 
 from .devices import DeckRangeSensor, Mru, ServoAmplifier, WinchSensors
@@ -65,6 +65,7 @@ PARAMS = [
               'SCHED_FIFO priority of the process (hcs_common.realtime); 0 = time-shared. The '
               'simulated plant stands for hardware: the tuner or the recorder must not stall it',
               min=0, max=99, read_only=True),
+    EXECUTOR_PARAM,
     ParamSpec('deck_range_rate_hz', 'double', 'boom-tip range sensor (DECK_RANGE) frame rate; 0 = not fitted',
               min=0.0, max=1000.0, read_only=True),
     ParamSpec('deck_range_noise_mps', 'double', 'range-rate noise (std)', min=0.0, max=1.0, read_only=True),
@@ -173,11 +174,10 @@ class PlantSimNode(Node):
         # which carries the newest DECK_RANGE
         frames = self.mru.frames(t, s) + self.deck_range.frames(t, s) + self.winch.frames(t, s)
         frames += self.servo.status_frames(t, s['spool_position'], bool(sens['brake_engaged'][0]))
-        for f in frames:
-            if self.bus.send(f):
-                self.frames_sent += 1
-            else:
-                self.frames_failed += 1
+        # one write for the instant's frames (in this order) instead of one per frame
+        sent = self.bus.send_many(frames)
+        self.frames_sent += sent
+        self.frames_failed += len(frames) - sent
         if due_truth:
             self._next_truth += self.truth_period * max(1, math.floor((t - self._next_truth) / self.truth_period) + 1)
             self._publish_truth(t)

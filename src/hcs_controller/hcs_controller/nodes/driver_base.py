@@ -23,8 +23,8 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hcs_common.can_bus import BusConfigError, SupervisedBus
 from hcs_common.can_codec import CanCodec, Decoded
-from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, ParamSpec,
-                                    declare_parameters, diag_status, finite_guard)
+from hcs_common.ros_helpers import (EXECUTOR_PARAM, ERROR, OK, WARN, DiagnosticsPublisher,
+                                    ParamSpec, declare_parameters, diag_status, finite_guard)
 
 from ..drivers.rx_core import FrameReceiver
 
@@ -53,6 +53,7 @@ BUS_PARAMS = [
     ParamSpec('realtime_priority', 'int',
               'SCHED_FIFO priority of the process (hcs_common.realtime); 0 = time-shared',
               min=0, max=99, read_only=True),
+    EXECUTOR_PARAM,
 ]
 
 # Reliable publishers match reliable and best-effort subscribers alike.

@@ -8,16 +8,13 @@ comes after them and overrides. With the servo driver's `in_process_commands`
 (true in single_process.yaml) the controller's commands reach the servo driver by a
 direct call (still published on /hcs/servo/command), and the drivers' MruMotion,
 WinchState and EStop reach the controller the same way (still published), so one
-sensor frame becomes a servo frame inside one CAN receive thread. Executor: SingleThreadedExecutor (rclpy's
-experimental EventsExecutor was tried: the controller's steady-clock timer did not
-fire under it and SIGINT did not end the spin, Jazzy rclpy 7.1.5).
+sensor frame becomes a servo frame inside one CAN receive thread. Executor: the nodes'
+`executor` parameter (hcs_common.ros_helpers.run_nodes), which all four must agree on.
 """
 from __future__ import annotations
 
 import importlib
 import sys
-
-from rclpy.executors import SingleThreadedExecutor
 
 from hcs_common import paths
 from hcs_common.ros_helpers import run_nodes
@@ -118,7 +115,7 @@ def main(args=None):
         return make
     return run_nodes([keep(f) for f in (controller_factory, MruDriver, WinchSensorDriver,
                                         ServoDriver)],
-                     args=argv, executor_cls=SingleThreadedExecutor)
+                     args=argv)
 
 
 if __name__ == '__main__':
