@@ -160,6 +160,25 @@ if [ "$TUNER" = 1 ]; then
 fi
 start mode_client "$BIN/hcs_controller/mode_client" --scenario "$SCENARIO" --ros-args --params-file config/mode_client.yaml
 
+# The duration counts from when the plant and the control path are up: each of them logs
+# its scheduling line once built, just before it spins. On a slow machine nine Python
+# processes importing rclpy and numpy at once take many seconds (8 s seen here).
+T_UP0=$(date +%s.%N)
+for _ in $(seq 1 1200); do
+  check_alive
+  waiting=()
+  for n in plant_sim mru_driver winch_sensor_driver servo_driver controller; do
+    [ -n "${DIED[$n]:-}" ] && continue
+    grep -q 'scheduling: ' "$LOGS/$n.log" 2>/dev/null || waiting+=("$n")
+  done
+  [ ${#waiting[@]} = 0 ] && break
+  sleep 0.1
+done
+if [ ${#waiting[@]} != 0 ]; then
+  echo "demo.sh: not up after 120 s: ${waiting[*]} (logs in $LOGS)" >&2
+fi
+echo "demo.sh: graph up after $(python -c "print(f'{$(date +%s.%N) - $T_UP0:.1f}')") s"
+
 END=$(python -c "import time; print(time.monotonic() + $DURATION)")
 while python -c "import sys, time; sys.exit(0 if time.monotonic() < $END else 1)"; do
   check_alive

@@ -32,7 +32,7 @@ CODEC = CanCodec()
 def bus_params(channel, **extra):
     # no acceptance filter: these tests count frames of every ID (filters: test_faults_drivers)
     p = {'can_interface': 'virtual', 'can_channel': channel, 'can_bitrate': 0, 'dbc_file': '',
-         'can_acceptance_filter': False, 'realtime_priority': 0, 'recv_timeout_s': 0.05, 'reconnect_backoff_s': 0.1, 'diagnostics_period_s': 0.1}
+         'can_acceptance_filter': False, 'realtime_priority': 0, 'executor': 'single', 'recv_timeout_s': 0.05, 'reconnect_backoff_s': 0.1, 'diagnostics_period_s': 0.1}
     p.update(extra)
     return [Parameter(k, value=v) for k, v in p.items()]
 

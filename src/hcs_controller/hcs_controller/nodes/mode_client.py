@@ -12,7 +12,9 @@ simulated time (sim_time_s of /hcs/sim/truth; falls back to this tool's own cloc
 no truth arrives within the service timeout), 'wall' by the time since this tool
 started (a vessel has no simulator). A step the controller refuses (e.g. ARMED before
 the sensors are fresh) is retried every `retry_period_s` until the next step is due, and
-at least for `service_timeout_s` (a late start must not skip ARMED).
+at least for `service_timeout_s` (a late start must not skip ARMED). A COMPENSATING step
+refused because an input watchdog put the controller in HOLD re-arms it first (ARMED),
+as an operator would; FAULT and STOP are left to a person.
 Configuration: config/mode_client.yaml (used when no --params-file is given).
 Unknown scenario or a bad timeline: exit 2 with a message naming the file and key.
 """
@@ -170,6 +172,12 @@ def run_timeline(node, executor, timeline, clock: str) -> int:
                       flush=True)
                 break
             why = 'no answer' if res is None else f'refused ({res[1]})'
+            if res is not None and mode == 'COMPENSATING' and res[2] == 'HOLD':
+                # an input watchdog tripped after ARMED (a stall while a slow machine
+                # starts the graph): re-arm as an operator would; FAULT and STOP need one
+                again = request(node, executor, 'ARMED', timeout)
+                print(f'mode_client: t={now():7.2f} s HOLD before COMPENSATING: re-arming: '
+                      f'{"accepted" if again and again[0] else "refused"}', flush=True)
             # keep retrying until the next step is due -- and, when that moment has
             # passed already (a late start on a loaded machine), for service_timeout_s:
             # ARMED refused for a momentary input timeout must not leave the whole
