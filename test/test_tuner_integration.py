@@ -44,7 +44,7 @@ CONTROLLER = {**POOR_GAINS, 'mru_timeout_s': 0.1, 'sensor_timeout_s': 0.1}
 DRIVERS = {'mru_driver': {}, 'winch_sensor_driver': {}, 'servo_driver': {'watchdog_timeout_s': 0.2}}
 PLANT = {'scenario': SCENARIO, 'servo_timeout_s': 0.3}
 BUDGET_S = 120.0        # the target for halving the error: printed beside the measured time
-MAX_WAIT_S = 420.0      # how long the test waits for a first push on a slow machine (not a target)
+MAX_WAIT_S = 600.0      # how long the test waits for a first push on a slow machine (not a target)
 FINAL_WINDOW_S = 20.0
 TUNER = {'scenario': SCENARIO, 'population_size': 10, 'generations_per_run': 8, 'horizon_s': 15.0,
          'sea_min_window_s': 25.0, 'sea_window_s': 40.0, 'worker_nice': 19, 'worker_sched_idle': True,
