@@ -22,6 +22,8 @@ from typing import Callable, Sequence
 
 import can
 
+from hcs_common.can_remote_frames import binary_payload
+
 
 def _mask(payload: bytes, key: bytes) -> bytes:
     """payload XOR the repeated 4-byte key (RFC 6455 section 5.3), as one integer XOR."""
@@ -32,16 +34,7 @@ def _mask(payload: bytes, key: bytes) -> bytes:
 
 def encode_client_frame(msg: can.Message, key: bytes) -> bytes:
     """The masked binary websocket frame a python-can-remote client writes for msg."""
-    from can_remote import protocol as P
-    flags = ((P.IS_EXTENDED_ID if msg.is_extended_id else 0)
-             | (P.IS_REMOTE_FRAME if msg.is_remote_frame else 0)
-             | (P.IS_ERROR_FRAME if msg.is_error_frame else 0)
-             | (P.IS_FD if msg.is_fd else 0)
-             | (P.IS_BRS if msg.bitrate_switch else 0)
-             | (P.IS_ESI if msg.error_state_indicator else 0))
-    payload = (bytes([P.BINARY_MESSAGE_TYPE])
-               + P.BINARY_MSG_STRUCT.pack(msg.timestamp, msg.arbitration_id, msg.dlc, flags)
-               + bytes(msg.data))
+    payload = binary_payload(msg)
     n = len(payload)  # <= 79 bytes (CAN FD: 64 data bytes), so always the short length form
     return bytes([0x82, 0x80 | n]) + key + _mask(payload, key)
 

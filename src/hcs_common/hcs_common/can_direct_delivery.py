@@ -30,6 +30,8 @@ from can import Message
 # which binds it to 127.0.0.1 only (-H 127.0.0.1), never 0.0.0.0
 from can_remote import protocol as P, server as S  # server host: 127.0.0.1 (can_server.py)
 
+from hcs_common.can_remote_frames import binary_payload
+
 LOG = logging.getLogger('hcs.can_server')
 _lock = threading.Lock()
 dropped_total = 0   # frames a full receiver buffer refused, all clients
@@ -45,15 +47,7 @@ def _encode(msg: Message) -> bytes:
     last_msg, frame = _last_frame
     if last_msg is msg:
         return frame
-    flags = ((P.IS_EXTENDED_ID if msg.is_extended_id else 0)
-             | (P.IS_REMOTE_FRAME if msg.is_remote_frame else 0)
-             | (P.IS_ERROR_FRAME if msg.is_error_frame else 0)
-             | (P.IS_FD if msg.is_fd else 0)
-             | (P.IS_BRS if msg.bitrate_switch else 0)
-             | (P.IS_ESI if msg.error_state_indicator else 0))
-    payload = (bytes([P.BINARY_MESSAGE_TYPE])
-               + P.BINARY_MSG_STRUCT.pack(msg.timestamp, msg.arbitration_id, msg.dlc, flags)
-               + bytes(msg.data))
+    payload = binary_payload(msg)
     n = len(payload)  # <= 79 bytes (CAN FD: 64 data bytes)
     frame = (bytes([0x82, n]) if n <= 125 else bytes([0x82, 126]) + n.to_bytes(2, 'big')) + payload
     _last_frame = (msg, frame)
