@@ -106,14 +106,22 @@ class Rig:
 
     def compensate(self):
         """From wherever the controller is to COMPENSATING with a non-zero spool on the bus."""
+        def request(mode):
+            # a controller that has just (re)started can lose the first answer (its
+            # response writer not yet matched to this client): ask again, as an operator would
+            try:
+                self.probe.set_mode(mode, timeout_s=3.0)
+            except TimeoutError:
+                pass
+
         def ready():
             m = self.mode()
             if m in ('HOLD', 'FAULT', 'STOP'):
-                self.probe.set_mode('RESET')
+                request('RESET')
             if self.mode() in ('IDLE', ''):
-                self.probe.set_mode('ARMED')
+                request('ARMED')
             if self.mode() == 'ARMED':
-                self.probe.set_mode('COMPENSATING')
+                request('COMPENSATING')
             return self.mode() == 'COMPENSATING'
         deadline = time.monotonic() + 60.0
         while True:  # a stall of this loaded machine may HOLD the loop on the way: retry

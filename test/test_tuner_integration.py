@@ -46,8 +46,14 @@ PLANT = {'scenario': SCENARIO, 'servo_timeout_s': 0.3}
 BUDGET_S = 120.0        # the target for halving the error: printed beside the measured time
 MAX_WAIT_S = 600.0      # how long the test waits for a first push on a slow machine (not a target)
 FINAL_WINDOW_S = 20.0
+# The GA worker is time-shared here (the default is SCHED_IDLE, nice 19): on a machine
+# where the SCHED_FIFO graph leaves ~10 % of the CPU, an idle-class worker got ~0.2 % of a
+# core beside this test's own probe (its first generation took 275 s on 2026-12-16, and
+# the poor gains tripped OVER_PRESSURE 76 s into compensation, before any push). A
+# time-shared worker still cannot take CPU from the SCHED_FIFO control path, which is what
+# the missed-period check below measures.
 TUNER = {'scenario': SCENARIO, 'population_size': 10, 'generations_per_run': 8, 'horizon_s': 15.0,
-         'sea_min_window_s': 25.0, 'sea_window_s': 40.0, 'worker_nice': 19, 'worker_sched_idle': True,
+         'sea_min_window_s': 25.0, 'sea_window_s': 40.0, 'worker_nice': 0, 'worker_sched_idle': False,
          'max_cpu_fraction': 0.35}
 
 
