@@ -192,7 +192,7 @@ EXECUTORS = ('events', 'single')
 EXECUTOR_PARAM = ParamSpec(
     'executor', 'string',
     'events: rclpy.experimental.EventsExecutor (about half the CPU per callback of the '
-    'default executor, measured on the controller: 68 -> 33 % of a core) | single: '
+    'default executor, measured on the controller: 68 -> 33-40 % of a core) | single: '
     'rclpy SingleThreadedExecutor', read_only=True)
 
 
