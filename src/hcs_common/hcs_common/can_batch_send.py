@@ -22,7 +22,7 @@ from typing import Callable, Sequence
 
 import can
 
-from hcs_common.can_remote_frames import binary_payload
+from hcs_common.can_ws_frames import binary_payload
 
 
 def _mask(payload: bytes, key: bytes) -> bytes:
@@ -51,7 +51,7 @@ def batch_writer(bus) -> Callable[[Sequence[can.Message]], None] | None:
             or send_lock is None or not getattr(ws, 'mask', False):
         return None
     try:
-        from can_remote import protocol as P
+        from can_remote import protocol as P  # a client of the server on 127.0.0.1
         for name in ('BINARY_MSG_STRUCT', 'BINARY_MESSAGE_TYPE', 'IS_EXTENDED_ID', 'IS_ESI'):
             getattr(P, name)
     except (ImportError, AttributeError):

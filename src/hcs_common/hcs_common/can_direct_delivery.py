@@ -30,7 +30,7 @@ from can import Message
 # which binds it to 127.0.0.1 only (-H 127.0.0.1), never 0.0.0.0
 from can_remote import protocol as P, server as S  # server host: 127.0.0.1 (can_server.py)
 
-from hcs_common.can_remote_frames import binary_payload
+from hcs_common.can_ws_frames import binary_payload
 
 LOG = logging.getLogger('hcs.can_server')
 _lock = threading.Lock()

@@ -45,7 +45,7 @@ def client_bus(sock):
     return types.SimpleNamespace(remote_protocol=proto)
 
 
-def test_bytes_equal_python_can_remotes_own_client_frames(monkeypatch):
+def test_bytes_equal_the_remote_clients_own_frames(monkeypatch):
     batched = RecordingSocket()
     write = batch_writer(client_bus(batched))
     assert write is not None
