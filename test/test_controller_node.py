@@ -15,6 +15,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from hcs_common.graph import allocate_domain_id, wait_for  # noqa: E402
+from hcs_common.realtime import pause_collector  # noqa: E402
 from hcs_controller.nodes.controller_node import ControllerNode  # noqa: E402
 from hcs_controller.settings import default_yaml_path  # noqa: E402
 from hcs_msgs.msg import ControllerStatus, EStop, MruMotion, ServoCommand, WinchState  # noqa: E402
@@ -28,6 +29,9 @@ def ros():
     import os
     assert os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE') == 'LOCALHOST', 'source scripts/env.sh'
     lease = allocate_domain_id()
+    # the inputs are fed from a thread of this process against the deployment watchdogs
+    # (15 ms): a full collection of pytest's heap (up to 140 ms seen) would trip them
+    resume_collector = pause_collector()
     ctx = rclpy.context.Context()
     rclpy.init(context=ctx, domain_id=lease.domain_id)
     ex = SingleThreadedExecutor(context=ctx)
@@ -49,6 +53,7 @@ def ros():
     node.destroy_node()
     peer.destroy_node()
     rclpy.shutdown(context=ctx)
+    resume_collector()
     lease.release()
 
 
@@ -149,6 +154,11 @@ def test_modes_watchdog_and_estop(ros):
         assert not res.success and res.mode == 'IDLE'
         wait_for(lambda: request('ARMED').success, TIMEOUT, what='arming once inputs are fresh')
         res = request('COMPENSATING')
+        if not res.success and res.mode == 'HOLD':
+            # a late feed between the two requests tripped a watchdog (the feed thread
+            # shares this process): HOLD is right then; arm again
+            wait_for(lambda: request('ARMED').success, TIMEOUT, what='re-arming after HOLD')
+            res = request('COMPENSATING')
         assert res.success and res.mode == 'COMPENSATING', res.message
         wait_for(lambda: any(c.mode == 'COMPENSATING' and c.spool_command != 0 for c in commands),
                  TIMEOUT, what='compensating commands')
