@@ -31,7 +31,7 @@ def client_protocol(sock):
     return RemoteProtocolBase(ws)
 
 
-def test_frames_decode_with_python_can_remotes_own_protocol():
+def test_frames_decode_with_the_remote_clients_own_protocol():
     a, b = socket.socketpair()
     try:
         deliver = can_direct_delivery._frame_writer(ServerSide(a))
