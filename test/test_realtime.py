@@ -2,6 +2,7 @@
 other nodes stay time-shared, and a refused or invalid priority is reported, not fatal."""
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -108,3 +109,59 @@ def test_out_of_range_priority_is_a_start_error(tmp_path):
         wait_for(lambda: not p.alive(), 30.0, what='driver exit')
         assert p.proc.poll() == 2, p.log_text()
         assert 'realtime_priority' in p.log_text()
+
+
+def test_startup_priority_reads_the_ros_arguments(tmp_path):
+    a = tmp_path / 'a.yaml'
+    a.write_text('node_a:\n  ros__parameters:\n    realtime_priority: 40\n'
+                 '/**:\n  ros__parameters:\n    other: 1\n')
+    b = tmp_path / 'b.yaml'
+    b.write_text('node_b:\n  ros__parameters:\n    realtime_priority: 50\n')
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('node: [unclosed\n')
+    nonsense = tmp_path / 'nonsense.yaml'
+    nonsense.write_text('node:\n  ros__parameters:\n    realtime_priority: 500\n')
+    args = ['exe', '--ros-args', '--params-file', str(a), '--params-file', str(bad)]
+    assert realtime.startup_priority(args) == 40
+    assert realtime.startup_priority(args, extra_files=[b]) == 50      # the highest
+    assert realtime.startup_priority(args + ['-p', 'realtime_priority:=0']) == 0  # -p wins
+    assert realtime.startup_priority(args + ['-p', 'realtime_priority:=x']) == 0
+    assert realtime.startup_priority(['exe', '--ros-args', '--params-file', str(nonsense)]) == 0
+    assert realtime.startup_priority(['exe']) == 0
+    # a params file outside --ros-args is not ROS's
+    assert realtime.startup_priority(['exe', '--params-file', str(b)]) == 0
+
+
+def test_dds_threads_start_at_the_configured_priority(tmp_path):
+    """run_nodes applies the priority before the first node creates the DDS
+    participant, so the DDS threads are FIFO from their creation (not only after the
+    nodes are built): a time-shared listener starved at start-up can lose a
+    publisher for good (realtime.py). With priority 0 they start time-shared."""
+    if not fifo_permitted():
+        pytest.skip('this machine refuses SCHED_FIFO to our processes')
+    params = tmp_path / 'p.yaml'
+    params.write_text('probe_node:\n  ros__parameters:\n    realtime_priority: 30\n')
+    script = tmp_path / 'node.py'
+    script.write_text(
+        'import json, os, sys\n'
+        'from rclpy.node import Node\n'
+        'from hcs_common import realtime\n'
+        'from hcs_common.ros_helpers import run_nodes\n'
+        'def make():\n'
+        '    node = Node("probe_node")\n'
+        '    node.declare_parameter("realtime_priority", 0)\n'
+        '    tids = os.listdir("/proc/self/task")\n'
+        '    got = sorted({realtime.policy_of(int(t)) for t in tids})\n'
+        '    print("threads at node creation:", json.dumps([len(tids), got]), flush=True)\n'
+        '    raise SystemExit(0)\n'
+        'sys.exit(run_nodes([make]))\n')
+    for prio, expect in ((None, {('SCHED_FIFO', 30)}), ('0', {('SCHED_OTHER', 0)})):
+        argv = [sys.executable, str(script), '--ros-args', '--params-file', str(params)]
+        if prio is not None:
+            argv += ['-p', f'realtime_priority:={prio}']
+        out = subprocess.run(argv, capture_output=True, text=True, timeout=60)
+        line = next((ln for ln in out.stdout.splitlines() if ln.startswith('threads at')), '')
+        assert line, out.stdout + out.stderr
+        n_threads, policies = json.loads(line.split(':', 1)[1])
+        assert n_threads > 3, line          # the DDS threads exist by then
+        assert {tuple(p) for p in policies} == expect, line

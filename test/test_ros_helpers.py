@@ -98,3 +98,34 @@ def test_sigint_while_the_nodes_are_built_exits_cleanly(tmp_path):
         assert 'context ok after shutdown: False' in log, log
         assert p.proc.poll() == 0, log
         assert 'Traceback' not in log, log
+
+
+@pytest.mark.parametrize('maker', ['rclpy', 'run_nodes'])
+def test_an_executor_refused_by_a_shut_down_context_leaves_no_traceback(maker):
+    """The window after that check: SIGINT shuts rclpy down while the executor is being
+    made. rclpy's own constructor then leaves a half-built object whose __del__ prints
+    an AttributeError traceback at exit (seen on a CI run: the tuner's log); the one
+    run_nodes makes does not. The rclpy case shows the check can fail."""
+    import subprocess
+    import sys
+    make = ('SingleThreadedExecutor()' if maker == 'rclpy' else "make_executor('single')")
+    code = textwrap.dedent(f'''
+        import gc
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from hcs_common.ros_helpers import make_executor
+        rclpy.init()
+        rclpy.shutdown()
+        try:
+            {make}
+        except Exception as exc:
+            print('refused:', type(exc).__name__, exc, flush=True)
+        gc.collect()
+    ''')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    assert 'refused:' in out.stdout, out.stdout + out.stderr
+    if maker == 'rclpy':
+        assert '_sigint_gc' in out.stderr, out.stderr
+    else:
+        assert out.stderr == '', out.stderr
+        assert out.returncode == 0

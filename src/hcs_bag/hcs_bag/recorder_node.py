@@ -257,8 +257,8 @@ class Recorder(Node):
 def spin_node(factory, args=None) -> int:
     """rclpy.init, build the node, spin it on the executor its ``executor`` parameter names
     (EventsExecutor or SingleThreadedExecutor), finish cleanly on SIGINT/SIGTERM."""
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-    from hcs_common.ros_helpers import ParameterConfigError
+    from rclpy.executors import ExternalShutdownException
+    from hcs_common.ros_helpers import ParameterConfigError, make_executor
     rclpy.init(args=args)
     node = None
     try:
@@ -267,11 +267,7 @@ def spin_node(factory, args=None) -> int:
         except (ParameterConfigError, ValueError) as exc:
             print(f'[hcs] configuration error: {exc}', file=sys.stderr, flush=True)
             return 2
-        if node.p.get('executor', 'events') == 'events':
-            from rclpy.experimental import EventsExecutor
-            executor = EventsExecutor()
-        else:
-            executor = SingleThreadedExecutor()
+        executor = make_executor(node.p.get('executor', 'events'))
         executor.add_node(node)
         # EventsExecutor.spin() of rclpy 7.1.6 neither runs timers nor returns on shutdown
         # here; spin_once in a loop does both (and is what spin() does for the others)

@@ -9,6 +9,13 @@ the normal time-shared policy. The kernel's RT throttling (sched_rt_runtime_us,
 `apply_to_process` sets every existing thread of this process (Linux applies
 sched_setscheduler per thread; threads created later inherit their creator's policy),
 so call it once the node has started its threads (DDS, CAN receive).
+
+`startup_priority` reads the same setting from the process's ROS arguments before any
+node exists, so that the DDS threads are created at that priority. Created
+time-shared, a restarted controller's shared-memory listener could be starved for
+over a second by the FIFO processes around it; Fast DDS 2.14 then judges its port
+dead and replaces it, and one driver's samples never reached the controller (stuck
+in 1-4 of 10-14 restarts here; 0 of 14 when started at FIFO).
 """
 from __future__ import annotations
 
@@ -92,3 +99,50 @@ def pause_collector():
         if was_enabled:
             gc.enable()
     return resume
+
+
+def _ros_arg_sections(argv) -> tuple[list[str], dict]:
+    """Params files and `-p name:=value` overrides of every --ros-args section."""
+    files, overrides = [], {}
+    inside = False
+    it = iter(argv)
+    for a in it:
+        if a == '--ros-args':
+            inside = True
+        elif a == '--':
+            inside = False
+        elif inside and a == '--params-file':
+            files.append(next(it, ''))
+        elif inside and a in ('-p', '--param'):
+            name, _, value = next(it, '').partition(':=')
+            overrides[name] = value
+    return files, overrides
+
+
+def startup_priority(argv, extra_files=()) -> int:
+    """The `realtime_priority` the nodes of this process will declare, read before
+    they exist: a `-p realtime_priority:=N` argument, else the highest value in any
+    section of the params files (the process's own --params-file and extra_files, the
+    files its nodes read themselves). 0 when absent or not a valid priority: the
+    nodes' declared parameters report a bad value, this only starts threads early."""
+    from hcs_common.config import ConfigError, load_yaml
+    files, overrides = _ros_arg_sections(argv)
+    if 'realtime_priority' in overrides:
+        try:
+            return check_priority(int(overrides['realtime_priority']))
+        except ValueError:
+            return 0
+    found = [0]
+    for f in list(extra_files) + files:
+        try:
+            data = load_yaml(f)
+        except ConfigError:
+            continue
+        for section in data.values():
+            params = section.get('ros__parameters') if isinstance(section, dict) else None
+            value = params.get('realtime_priority') if isinstance(params, dict) else None
+            try:
+                found.append(check_priority(value))
+            except ValueError:
+                continue
+    return max(found)

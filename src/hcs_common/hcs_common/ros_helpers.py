@@ -209,13 +209,40 @@ def executor_kind(nodes) -> str:
     return kinds.pop() if kinds else 'single'
 
 
-def run_nodes(factories: list[Callable[[], object]], args=None) -> int:
+def make_executor(kind: str):
+    """The executor. A SIGINT that shuts rclpy down half-way through
+    rclpy.executors.Executor.__init__ (its guard conditions need a valid context)
+    leaves an object without `_sigint_gc`, whose __del__ then prints an
+    AttributeError traceback at exit; the attribute is set before __init__ runs."""
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()   # a C++ object: nothing half-built is left behind
+    executor = SingleThreadedExecutor.__new__(SingleThreadedExecutor)
+    executor._sigint_gc = None
+    try:
+        executor.__init__()
+    except Exception:
+        if rclpy.ok():
+            raise
+        # a shut-down context has no handle (TypeError) or is invalid (RCLError)
+        raise ExternalShutdownException() from None
+    return executor
+
+
+def run_nodes(factories: list[Callable[[], object]], args=None, config_files=()) -> int:
     """rclpy.init, build the nodes, spin them on one executor (their `executor`
     parameter), shut down cleanly.
 
     SIGINT/SIGTERM end the spin without a traceback, also when they come while the
     nodes are still being built. A ParameterConfigError or a config error raised by a
     factory prints one clear line and returns 2."""
+    from hcs_common.realtime import apply_to_process, startup_priority
+    early = startup_priority(sys.argv if args is None else args, config_files)
+    if early:
+        # before the first node creates the DDS participant: its threads inherit this
+        # (realtime.py: a time-shared listener starved at start-up loses a publisher);
+        # apply_realtime below sets the final policy and reports it
+        apply_to_process(early)
     rclpy.init(args=args)
     nodes = []
     rc = 0
@@ -230,11 +257,7 @@ def run_nodes(factories: list[Callable[[], object]], args=None) -> int:
         if not rclpy.ok():
             return rc   # SIGINT landed while the nodes were built: its handler shut rclpy down
         apply_realtime(nodes)
-        if kind == 'events':
-            from rclpy.experimental import EventsExecutor
-            executor = EventsExecutor()
-        else:
-            executor = SingleThreadedExecutor()
+        executor = make_executor(kind)
         for n in nodes:
             executor.add_node(n)
         if kind == 'events':

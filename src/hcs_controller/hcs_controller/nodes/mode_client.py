@@ -26,14 +26,14 @@ import sys
 import time
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from hcs_common import paths
 from hcs_common.config import ConfigError, load_yaml
-from hcs_common.ros_helpers import ParamSpec, declare_parameters
+from hcs_common.ros_helpers import ParamSpec, declare_parameters, make_executor
 from hcs_msgs.srv import SetMode
 
 NODE_NAME = 'mode_client'
@@ -235,7 +235,7 @@ def main(args=None) -> int:
     node = None
     try:
         node = ModeClient(parameter_overrides=overrides)
-        executor = SingleThreadedExecutor()
+        executor = make_executor('single')
         executor.add_node(node)
         if timeline is None:
             return run_once(node, executor, opts.mode.upper())
