@@ -11,6 +11,8 @@ export HCS_ROOT
 export HCS_CONFIG_DIR="${HCS_CONFIG_DIR:-$HCS_ROOT/config}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# UDP on 127.0.0.1 only, no shared memory (why: the comment in the file)
+export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$HCS_CONFIG_DIR/fastdds_localhost.xml}"
 export PYTHONUNBUFFERED=1
 export MPLBACKEND=Agg
 

@@ -33,7 +33,6 @@ CODEC = CanCodec()
 # the emulated devices stand for hardware: SCHED_FIFO below the control path (as plant_sim)
 DEVICE_PRIORITY = 40
 BOUND_S = 2.0
-MAX_RESTARTS = 4
 SAFE = {MODE_ENUM['HOLD'], MODE_ENUM['FAULT'], MODE_ENUM['STOP']}
 DRIVERS = ('mru_driver', 'winch_sensor_driver', 'servo_driver')
 # Input watchdogs of the controller for these tests: 100 ms instead of 3 periods (15 ms),
@@ -105,7 +104,7 @@ class Rig:
         st = self.status()
         return st.mode if st else ''
 
-    def compensate(self, timeout_s: float = 30.0):
+    def compensate(self):
         """From wherever the controller is to COMPENSATING with a non-zero spool on the bus."""
         def request(mode):
             # a controller that has just (re)started can lose the first answer (its
@@ -126,7 +125,7 @@ class Rig:
             return self.mode() == 'COMPENSATING'
         deadline = time.monotonic() + 60.0
         while True:  # a stall of this loaded machine may HOLD the loop on the way: retry
-            Probe.wait(ready, timeout_s, f'COMPENSATING (mode {self.mode()}, faults '
+            Probe.wait(ready, 30.0, f'COMPENSATING (mode {self.mode()}, faults '
                        f'{self.status().faults if self.status() else None})', interval_s=0.2)
             t0 = time.monotonic()
             hit = self.recorder.wait_for(
@@ -380,29 +379,9 @@ def test_servo_driver_watchdog_when_the_controller_dies(rig):
           f'its last command (timeout 50 ms)')
     for tt, dd in rig.recorder.since(t):
         assert dd.signals['Servo_SpoolCommand'] == 0.0
-    # a new controller takes over again. Known limitation (README, "Restarting a crashed
-    # node"): with Fast DDS 2.14's shared-memory transport, a node restarted while its
-    # peers run can be left without one publisher's samples (its port replaced by a
-    # peer's health check); measured here in 0-6 of 8-14 restarts per run. Its input watchdog
-    # keeps it out of COMPENSATING (the winch stays held) and a further restart clears
-    # it: up to MAX_RESTARTS are made, and how many it took is printed.
-    for attempt in range(1, MAX_RESTARTS + 1):
-        old = rig.graph.procs.pop('controller', None)
-        if old is not None and old.alive():
-            old.signal(signal.SIGKILL)
-            old.proc.wait(10)
-        t_start = time.monotonic()
-        rig.start_controller()
-        Probe.wait(lambda: rig.probe.last(rig.probe.status) is not None
-                   and rig.probe.status[-1][0] > t_start + 0.5, 60.0, 'new controller status')
-        try:
-            rig.compensate(timeout_s=20.0)
-            break
-        except TimeoutError as exc:
-            silent = rig.status().faults if rig.status() else None
-            print(f'[separate] restart {attempt}: {exc}; the probe meanwhile received '
-                  f'{sum(1 for tt, _ in list(rig.probe.mru) if tt > time.monotonic() - 1.0)} MRU '
-                  f'samples/s (inputs silent at the controller only: {silent})')
-            assert attempt < MAX_RESTARTS, \
-                f'no restarted controller compensated in {MAX_RESTARTS} tries'
-    print(f'[separate] a restarted controller compensates again after {attempt} restart(s)')
+    # a new controller takes over again
+    del rig.graph.procs['controller']
+    rig.start_controller()
+    Probe.wait(lambda: rig.probe.last(rig.probe.status) is not None
+               and rig.probe.status[-1][0] > t + 0.5, 60.0, 'new controller status')
+    rig.compensate()

@@ -1,5 +1,6 @@
 """Nothing leaves this machine: every process the project starts has
-ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and the CAN server listens on 127.0.0.1 only."""
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and the UDP-on-127.0.0.1 Fast DDS profile, and
+the CAN server listens on 127.0.0.1 only."""
 from __future__ import annotations
 
 import socket
@@ -56,6 +57,31 @@ def test_ros_processes_get_localhost_discovery(tmp_path):
         env = environ_of(p.pid)
         assert env['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
         assert env['ROS_DOMAIN_ID'] == str(g.domain.domain_id)
+
+
+def test_ros_processes_use_the_udp_localhost_profile(tmp_path):
+    """config/fastdds_localhost.xml: UDP on 127.0.0.1, no shared-memory transport (a
+    restarted node could lose a publisher's samples through it: the file's comment).
+    Two nodes with it map no /dev/shm/fastrtps_port* file; a node without it maps its
+    own ports (so the check can fail). A node with the profile still writes into the
+    ports of a peer that announces them, so every process here must carry it."""
+    from hcs_common import paths
+    node = NODE.replace("time.sleep(30)", "time.sleep(2)\nprint('up', flush=True)\ntime.sleep(30)")
+
+    def shm_ports(pid):
+        return {ln.split('/')[-1] for ln in Path(f'/proc/{pid}/maps').read_text().splitlines()
+                if '/dev/shm/fastrtps_port' in ln}
+    with Graph(tmp_path) as g:
+        nodes = [g.start_python(f'probe{i}', ['-c', node]) for i in range(2)]
+        for p in nodes:
+            wait_for(lambda p=p: 'up' in p.log_text(), 30.0, what='node up')
+        for p in nodes:
+            assert environ_of(p.pid)['FASTRTPS_DEFAULT_PROFILES_FILE'] == str(paths.fastdds_profile())
+            assert shm_ports(p.pid) == set(), p.name
+    with Graph(tmp_path / 'default') as g:
+        p = g.start_python('probe_shm', ['-c', node], env_extra={'FASTRTPS_DEFAULT_PROFILES_FILE': ''})
+        wait_for(lambda: 'up' in p.log_text(), 30.0, what='node up')
+        assert shm_ports(p.pid), 'the default transports map shared-memory ports'
 
 
 def test_every_script_sources_env_or_sets_localhost():

@@ -72,6 +72,7 @@ def ros_env(domain_id: int | None = None, extra: dict | None = None) -> dict:
     env = dict(os.environ)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    env.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(paths.fastdds_profile()))
     env['PYTHONUNBUFFERED'] = '1'
     env['MPLBACKEND'] = 'Agg'
     env['HCS_CONFIG_DIR'] = str(paths.config_dir())
@@ -233,8 +234,9 @@ class Graph:
         self.procs[name] = proc
         return proc
 
-    def start_python(self, name: str, args: list[str]) -> ManagedProcess:
-        proc = ManagedProcess(name, [sys.executable] + args, self.env, self.log_dir / f'{name}.log')
+    def start_python(self, name: str, args: list[str], env_extra: dict | None = None) -> ManagedProcess:
+        env = {**self.env, **(env_extra or {})}
+        proc = ManagedProcess(name, [sys.executable] + args, env, self.log_dir / f'{name}.log')
         self.procs[name] = proc
         return proc
 

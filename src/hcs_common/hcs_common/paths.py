@@ -28,6 +28,12 @@ def dbc_path() -> Path:
     return config_dir() / DBC_FILE_NAME
 
 
+def fastdds_profile() -> Path:
+    """The Fast DDS participant profile of every ROS process here (UDP on 127.0.0.1,
+    no shared memory; why: the file's comment)."""
+    return config_dir() / 'fastdds_localhost.xml'
+
+
 def scenarios_dir() -> Path:
     return config_dir() / 'scenarios'
 

@@ -16,6 +16,8 @@ from hcs_msgs.srv import SetMode
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
+from hcs_common import paths
+
 
 class Probe:
     ALL = ('status', 'winch', 'mru', 'estop', 'commands', 'diagnostics')
@@ -23,6 +25,8 @@ class Probe:
     def __init__(self, domain_id: int, name: str = 'hcs_probe', keep: int = 20000,
                  topics: tuple = ALL):
         os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        # read once per process, by its first participant (scripts/env.sh sets it too)
+        os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(paths.fastdds_profile()))
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.context)
