@@ -123,7 +123,7 @@ def test_startup_priority_reads_the_ros_arguments(tmp_path):
     nonsense.write_text('node:\n  ros__parameters:\n    realtime_priority: 500\n')
     args = ['exe', '--ros-args', '--params-file', str(a), '--params-file', str(bad)]
     assert realtime.startup_priority(args) == 40
-    assert realtime.startup_priority(args, extra_files=[b]) == 50      # the highest
+    assert realtime.startup_priority(args + ['--params-file', str(b)]) == 50   # the highest
     assert realtime.startup_priority(args + ['-p', 'realtime_priority:=0']) == 0  # -p wins
     assert realtime.startup_priority(args + ['-p', 'realtime_priority:=x']) == 0
     assert realtime.startup_priority(['exe', '--ros-args', '--params-file', str(nonsense)]) == 0

@@ -11,11 +11,9 @@ sched_setscheduler per thread; threads created later inherit their creator's pol
 so call it once the node has started its threads (DDS, CAN receive).
 
 `startup_priority` reads the same setting from the process's ROS arguments before any
-node exists, so that the DDS threads are created at that priority. Created
-time-shared, a restarted controller's shared-memory listener could be starved for
-over a second by the FIFO processes around it; Fast DDS 2.14 then judges its port
-dead and replaces it, and one driver's samples never reached the controller (stuck
-in 1-4 of 10-14 restarts here; 0 of 14 when started at FIFO).
+node exists, so that the DDS threads are created at that priority: otherwise they
+receive time-shared, behind every FIFO process of the machine, until the nodes are
+built (seconds on a loaded machine; a restarted controller takes its inputs then).
 """
 from __future__ import annotations
 
@@ -119,12 +117,12 @@ def _ros_arg_sections(argv) -> tuple[list[str], dict]:
     return files, overrides
 
 
-def startup_priority(argv, extra_files=()) -> int:
+def startup_priority(argv) -> int:
     """The `realtime_priority` the nodes of this process will declare, read before
     they exist: a `-p realtime_priority:=N` argument, else the highest value in any
-    section of the params files (the process's own --params-file and extra_files, the
-    files its nodes read themselves). 0 when absent or not a valid priority: the
-    nodes' declared parameters report a bad value, this only starts threads early."""
+    section of its --params-file files (single_process adds each node's own YAML
+    there). 0 when absent or not a valid priority: the nodes' declared parameters
+    report a bad value, this only starts threads early."""
     from hcs_common.config import ConfigError, load_yaml
     files, overrides = _ros_arg_sections(argv)
     if 'realtime_priority' in overrides:
@@ -133,7 +131,7 @@ def startup_priority(argv, extra_files=()) -> int:
         except ValueError:
             return 0
     found = [0]
-    for f in list(extra_files) + files:
+    for f in files:
         try:
             data = load_yaml(f)
         except ConfigError:

@@ -229,7 +229,7 @@ def make_executor(kind: str):
     return executor
 
 
-def run_nodes(factories: list[Callable[[], object]], args=None, config_files=()) -> int:
+def run_nodes(factories: list[Callable[[], object]], args=None) -> int:
     """rclpy.init, build the nodes, spin them on one executor (their `executor`
     parameter), shut down cleanly.
 
@@ -237,11 +237,10 @@ def run_nodes(factories: list[Callable[[], object]], args=None, config_files=())
     nodes are still being built. A ParameterConfigError or a config error raised by a
     factory prints one clear line and returns 2."""
     from hcs_common.realtime import apply_to_process, startup_priority
-    early = startup_priority(sys.argv if args is None else args, config_files)
+    early = startup_priority(sys.argv if args is None else args)
     if early:
-        # before the first node creates the DDS participant: its threads inherit this
-        # (realtime.py: a time-shared listener starved at start-up loses a publisher);
-        # apply_realtime below sets the final policy and reports it
+        # before the first node creates the DDS participant, whose threads inherit it
+        # (realtime.py); apply_realtime below sets the final policy and reports it
         apply_to_process(early)
     rclpy.init(args=args)
     nodes = []
