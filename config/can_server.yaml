@@ -1,4 +1,4 @@
-# The simulation's CAN bus server (python -m hcs_common.can_server: python-can-remote,
+# The simulation's CAN bus server (python -m hcs_can.sim.server: python-can-remote,
 # always bound to 127.0.0.1). Not used on a vessel, where the bus is socketcan (can0).
 #
 # SCHED_FIFO priority of the server's threads, as the control path (0 = time-shared). It
@@ -11,12 +11,12 @@ realtime_priority: 50
 # threads per client; a frame whose thread waits for the GIL waits up to this per hop.
 gil_switch_interval_s: 0.0002
 # The bus python-can-remote's server opens for each connected client: filtered_virtual
-# (hcs_common.can_filtered_virtual) queues a frame only for the clients whose acceptance
+# (hcs_can.sim.filtered_virtual) queues a frame only for the clients whose acceptance
 # filters take it; python-can's plain `virtual` queues every frame for every client and
 # wakes each client's server thread to drop most of them.
 bus_interface: filtered_virtual
 # Write each frame to the receiving clients' sockets from the thread that read it from
-# the sender (hcs_common.can_direct_delivery) instead of queueing it for the receiver's
+# the sender (hcs_can.sim.direct_delivery) instead of queueing it for the receiver's
 # own server thread: one thread hand-off less per frame. Raw round trip through the
 # server on this machine: queued p50 0.68 / p99 1.46 ms, direct p50 0.47 / p99 1.03 ms.
 # A receiver that stops reading loses frames (counted in the server log), it never

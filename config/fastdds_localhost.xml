@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
   Fast DDS participant profile of every ROS process here (scripts/env.sh and
-  hcs_common.graph set FASTRTPS_DEFAULT_PROFILES_FILE to this file unless the caller
+  hcs_sim_tools.graph set FASTRTPS_DEFAULT_PROFILES_FILE to this file unless the caller
   names another): UDPv4 on 127.0.0.1 only, no shared-memory transport.
 
   Why no shared memory: with Fast DDS 2.14.5 (Jazzy wheels), a controller restarted

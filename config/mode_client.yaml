@@ -1,5 +1,5 @@
 # Parameters of mode_client (hcs_controller/mode_client), the operator tool for the
-# controller's mode service. See src/hcs_controller/hcs_controller/nodes/mode_client.py.
+# controller's mode service. See src/hcs_sim_tools/hcs_sim_tools/mode_client.py.
 mode_client:
   ros__parameters:
     service_timeout_s: 10.0   # wait this long for /hcs/controller/set_mode and its answer

@@ -135,8 +135,8 @@ trap stop_all EXIT
 echo "demo.sh: scenario=$SCENARIO duration=${DURATION}s out=$OUT tuner=$TUNER compensation=$COMPENSATION"
 echo "demo.sh: ROS_DOMAIN_ID=$ROS_DOMAIN_ID, discovery $ROS_AUTOMATIC_DISCOVERY_RANGE, CAN $CAN_URL"
 
-# python-can-remote behind hcs_common.can_server (GIL interval, SCHED_FIFO), on 127.0.0.1 only
-start can_server python -m hcs_common.can_server -c "hcs$CAN_PORT" -H 127.0.0.1 -p "$CAN_PORT"
+# python-can-remote behind hcs_can.sim.server (GIL interval, SCHED_FIFO), on 127.0.0.1 only
+start can_server python -m hcs_can.sim.server -c "hcs$CAN_PORT" -H 127.0.0.1 -p "$CAN_PORT"
 for _ in $(seq 1 100); do
   python - "$CAN_PORT" <<'EOF' && break
 import socket, sys
@@ -148,9 +148,9 @@ done
 
 start recorder "$BIN/hcs_bag/recorder" --ros-args --params-file config/recorder.yaml -p "output:=$OUT/run.mcap"
 start plant_sim "$BIN/hcs_plant_sim/plant_sim" --ros-args --params-file config/plant_sim.yaml -p "scenario:=$SCENARIO" "${CANP[@]}"
-start mru_driver "$BIN/hcs_controller/mru_driver" --ros-args --params-file config/mru_driver.yaml "${CANP[@]}"
-start winch_sensor_driver "$BIN/hcs_controller/winch_sensor_driver" --ros-args --params-file config/winch_sensor_driver.yaml "${CANP[@]}"
-start servo_driver "$BIN/hcs_controller/servo_driver" --ros-args --params-file config/servo_driver.yaml "${CANP[@]}"
+start mru_driver "$BIN/hcs_drivers/mru_driver" --ros-args --params-file config/mru_driver.yaml "${CANP[@]}"
+start winch_sensor_driver "$BIN/hcs_drivers/winch_sensor_driver" --ros-args --params-file config/winch_sensor_driver.yaml "${CANP[@]}"
+start servo_driver "$BIN/hcs_drivers/servo_driver" --ros-args --params-file config/servo_driver.yaml "${CANP[@]}"
 CTRL_ARGS=(-p "setpoint_mps:=$SETPOINT_MPS" -p "setpoint_ramp_mps2:=$SETPOINT_RAMP")
 [ "$COMPENSATION" = 0 ] && CTRL_ARGS+=(-p open_loop:=true)
 start controller "$BIN/hcs_controller/controller" --ros-args --params-file config/controller.yaml \
@@ -158,7 +158,7 @@ start controller "$BIN/hcs_controller/controller" --ros-args --params-file confi
 if [ "$TUNER" = 1 ]; then
   start tuner "$BIN/hcs_ga_tuner/tuner" --ros-args --params-file config/tuner.yaml -p "scenario:=$SCENARIO"
 fi
-start mode_client "$BIN/hcs_controller/mode_client" --scenario "$SCENARIO" --ros-args --params-file config/mode_client.yaml
+start mode_client "$BIN/hcs_sim_tools/mode_client" --scenario "$SCENARIO" --ros-args --params-file config/mode_client.yaml
 
 # The duration counts from when the plant and the control path are up: each of them logs
 # its scheduling line once built, just before it spins. On a slow machine nine Python

@@ -28,7 +28,7 @@ if hcs_venv_ok; then
   [ "$_hcs_u" = on ] && set -u
   export AMENT_PREFIX_PATH="$HCS_ROOT/install:$VIRTUAL_ENV"
   # stale Fast DDS shared-memory files of SIGKILLed processes break later graphs
-  python -m hcs_common.dds_shm -v || true
+  python -m hcs_sim_tools.dds_shm -v || true
 fi
 
 # ROS_DOMAIN_ID: keep a caller's choice, else take the first free one in 10..99.

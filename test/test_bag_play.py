@@ -6,13 +6,13 @@ import pickle
 import numpy as np
 import pytest
 
-from hcs_common.graph import Graph, wait_for
+from hcs_sim_tools.graph import Graph, wait_for
 
 from hcs_bag.bag_reader import Bag
 from hcs_bag.bag_writer import BagWriter
 from hcs_bag.qos import Qos, qos_yaml
 from hcs_bag.schema import TopicInfo
-from hcs_bag.testing import dds_aligned, synthetic_run
+from hcs_sim_tools.synthetic_bag import dds_aligned, synthetic_run
 
 pytestmark = pytest.mark.graph
 TIMEOUT = 90.0
@@ -21,7 +21,7 @@ TIMEOUT = 90.0
 def _play_into_subscriber(tmp_path, bag, topics, expect, idle_exit=0.0, **params):
     out = tmp_path / 'got.pickle'
     with Graph(tmp_path / 'logs') as g:
-        g.start_python('sub', ['-m', 'hcs_bag.testing_sub', '--expect', str(expect),
+        g.start_python('sub', ['-m', 'hcs_sim_tools.load_subscriber', '--expect', str(expect),
                                '--idle-exit', str(idle_exit),
                                '--timeout', str(TIMEOUT), '--out', str(out)]
                              + [a for t in topics for a in ('--topic', t)])

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from hcs_common.graph import Graph, wait_for
+from hcs_sim_tools.graph import Graph, wait_for
 
 from hcs_bag.bag_reader import Bag, BagError
 from hcs_bag.recover import recover
@@ -20,7 +20,7 @@ TIMEOUT = 60.0
 
 
 def _pub(g, name, report, *args):
-    return g.start_python(name, ['-m', 'hcs_bag.testing_pub', '--node-name', name,
+    return g.start_python(name, ['-m', 'hcs_sim_tools.load_publisher', '--node-name', name,
                                  '--report', str(report), *args])
 
 
@@ -144,7 +144,7 @@ def test_full_disk_reports_and_rest_of_graph_unaffected(tmp_path):
         rec = g.start('hcs_bag', 'recorder', 'recorder.yaml',
                       {'output': '/dev/full', 'include': '/rec/.*|/diagnostics',
                        'chunk_duration_s': 0.2})
-        sub = g.start_python('sub', ['-m', 'hcs_bag.testing_sub', '--topic',
+        sub = g.start_python('sub', ['-m', 'hcs_sim_tools.load_subscriber', '--topic',
                                      '/diagnostics:diagnostic_msgs/msg/DiagnosticArray',
                                      '--topic', '/rec/f0:std_msgs/msg/String',
                                      '--expect', '0', '--timeout', '30',

@@ -1,4 +1,4 @@
-"""The simulation CAN server (hcs_common.can_server: python-can-remote's server) serves
+"""The simulation CAN server (hcs_can.sim.server: python-can-remote's server) serves
 each client a `filtered_virtual` bus, and our clients send without Nagle's delay."""
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import time
 import can
 import pytest
 
-from hcs_common.can_bus import open_bus
-from hcs_common.graph import Graph, wait_for
+from hcs_can.bus import open_bus
+from hcs_sim_tools.graph import Graph, wait_for
 
 pytestmark = pytest.mark.graph
 

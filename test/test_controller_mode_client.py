@@ -8,10 +8,10 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
-from hcs_common.graph import Graph, install_prefix, wait_for  # noqa: E402
+from hcs_sim_tools.graph import Graph, install_prefix, wait_for  # noqa: E402
 from hcs_msgs.msg import ControllerStatus, MruMotion, WinchState  # noqa: E402
 
-MODE_CLIENT = install_prefix() / 'lib' / 'hcs_controller' / 'mode_client'
+MODE_CLIENT = install_prefix() / 'lib' / 'hcs_sim_tools' / 'mode_client'
 
 
 def mode_client(graph, *args, timeout=60):

@@ -14,7 +14,7 @@ from rcl_interfaces.srv import SetParametersAtomically  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
-from hcs_common.graph import allocate_domain_id, wait_for  # noqa: E402
+from hcs_sim_tools.graph import allocate_domain_id, wait_for  # noqa: E402
 from hcs_common.realtime import pause_collector  # noqa: E402
 from hcs_controller.nodes.controller_node import ControllerNode  # noqa: E402
 from hcs_controller.settings import default_yaml_path  # noqa: E402

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from hcs_common import metrics
-from hcs_common.graph import repo_root
+from hcs_sim_tools.graph import repo_root
 
 pytestmark = pytest.mark.graph
 

@@ -10,10 +10,10 @@ import can
 import pytest
 
 from hcs_common import realtime
-from hcs_common.can_bus import open_bus
-from hcs_common.can_codec import CanCodec
-from hcs_common.graph import Graph
-from hcs_controller.drivers.device_process import DeviceProcess, DeviceProcessError
+from hcs_can.bus import open_bus
+from hcs_can.codec import CanCodec
+from hcs_sim_tools.graph import Graph
+from hcs_sim_tools.device_process import DeviceProcess, DeviceProcessError
 
 pytestmark = pytest.mark.graph
 CODEC = CanCodec()

@@ -17,17 +17,17 @@ import can
 import pytest
 
 from hcs_common import realtime
-from hcs_common.can_codec import CanCodec
-from hcs_common.graph import CanServer, Graph
-from hcs_controller.drivers.device_process import DeviceProcess
-from hcs_controller.drivers.device_sim import FrameRecorder
-from hcs_controller.drivers.servo import MODE_ENUM
+from hcs_can.codec import CanCodec
+from hcs_sim_tools.graph import CanServer, Graph
+from hcs_sim_tools.device_process import DeviceProcess
+from hcs_sim_tools.device_sim import FrameRecorder
+from hcs_drivers.servo_frames import MODE_ENUM
 
 pytestmark = pytest.mark.graph
 
 pytest.importorskip('rclpy')
 pytest.importorskip('hcs_controller.nodes.controller_node')
-from hcs_controller.nodes.probe import Probe  # noqa: E402
+from hcs_sim_tools.probe import Probe  # noqa: E402
 
 CODEC = CanCodec()
 # the emulated devices stand for hardware: SCHED_FIFO below the control path (as plant_sim)
@@ -62,7 +62,7 @@ class Rig:
                     {**CONTROLLER_PARAMS, **DRIVER_PARAMS}, can=True)
             return
         for exe in DRIVERS:
-            g.start('hcs_controller', exe, f'{exe}.yaml',
+            g.start('hcs_drivers', exe, f'{exe}.yaml',
                     DRIVER_PARAMS if exe != 'servo_driver' else None, can=True)
         self.start_controller()
 
@@ -253,7 +253,7 @@ def _garbage(rng, n):
 
 def test_garbage_frames_between_valid_ones_change_nothing(rig):
     rig.compensate()
-    from hcs_controller.drivers.winch import FRAMES as WINCH_FRAMES
+    from hcs_drivers.winch_frames import FRAMES as WINCH_FRAMES
     winch_ids = {CODEC.frame_id(n) for n in WINCH_FRAMES}
     # 500 garbage frames over ~5 s (100 Hz, beside ~650 valid frames/s). On a real
     # bus, arbitration lets the low sensor IDs through a flood; the remote bus has no

@@ -15,16 +15,16 @@ import can
 import pytest
 
 from hcs_common import paths, realtime
-from hcs_common.can_codec import CanCodec
-from hcs_common.graph import CanServer, Graph
-from hcs_controller.drivers.device_process import DeviceProcess
-from hcs_controller.drivers.device_sim import FrameRecorder
-from hcs_controller.drivers.servo import MODE_ENUM
+from hcs_can.codec import CanCodec
+from hcs_sim_tools.graph import CanServer, Graph
+from hcs_sim_tools.device_process import DeviceProcess
+from hcs_sim_tools.device_sim import FrameRecorder
+from hcs_drivers.servo_frames import MODE_ENUM
 
 pytestmark = pytest.mark.graph
 
 rclpy = pytest.importorskip('rclpy')
-from hcs_controller.nodes.probe import Probe  # noqa: E402
+from hcs_sim_tools.probe import Probe  # noqa: E402
 
 CODEC = CanCodec()
 # the emulated devices stand for hardware: SCHED_FIFO below the control path (as plant_sim)
@@ -40,7 +40,7 @@ class Rig:
         # frame on the bus; the other two keep the configured filter
         for exe in ('mru_driver', 'winch_sensor_driver', 'servo_driver'):
             over = {'can_acceptance_filter': False} if exe == 'winch_sensor_driver' else None
-            self.graph.start('hcs_controller', exe, f'{exe}.yaml', over, can=True)
+            self.graph.start('hcs_drivers', exe, f'{exe}.yaml', over, can=True)
         self.probe = Probe(self.graph.domain.domain_id)
         # this process stamps the SERVO_CMD frames: its collector must not hold them
         self._resume_collector = realtime.pause_collector()
@@ -327,7 +327,7 @@ def test_bad_config_is_one_clear_line_and_exit_2(tmp_path, exe, override, needle
         override = f'dbc_file:={bad}'
     g = Graph(tmp_path)
     try:
-        argv = [str(g.executable('hcs_controller', exe)), '--ros-args', '--params-file',
+        argv = [str(g.executable('hcs_drivers', exe)), '--ros-args', '--params-file',
                 str(paths.config_dir() / f'{exe}.yaml'), '-p', override]
         p = subprocess.run(argv, env=g.env, capture_output=True, text=True, timeout=60)
     finally:

@@ -7,7 +7,7 @@ import socket
 import sys
 from pathlib import Path
 
-from hcs_common.graph import Graph, repo_root, wait_for
+from hcs_sim_tools.graph import Graph, repo_root, wait_for
 
 NODE = '''
 import rclpy, time
@@ -96,7 +96,7 @@ def test_every_script_sources_env_or_sets_localhost():
 
 def test_can_server_refuses_a_non_loopback_host_and_defaults_to_loopback():
     import pytest
-    from hcs_common.can_server import loopback_args, main
+    from hcs_can.sim.server import loopback_args, main
     assert loopback_args(['-p', '1']) == ['-H', '127.0.0.1', '-p', '1']
     assert loopback_args(['-H', '127.0.0.1', '-p', '1']) == ['-H', '127.0.0.1', '-p', '1']
     with pytest.raises(ValueError, match='127.0.0.1 only'):

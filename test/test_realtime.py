@@ -12,7 +12,7 @@ import time
 import pytest
 
 from hcs_common import realtime
-from hcs_common.graph import Graph, wait_for
+from hcs_sim_tools.graph import Graph, wait_for
 
 pytestmark = pytest.mark.graph
 rclpy = pytest.importorskip('rclpy')
@@ -43,9 +43,9 @@ def test_control_path_is_sched_fifo(tmp_path):
     with Graph(tmp_path) as g:
         can = g.start_can()   # config/can_server.yaml
         wait_for(lambda: thread_policies(can.pid) == {('SCHED_FIFO', 50)}, 10.0, what='CAN server FIFO')
-        drv = g.start('hcs_controller', 'winch_sensor_driver', 'winch_sensor_driver.yaml', can=True)
+        drv = g.start('hcs_drivers', 'winch_sensor_driver', 'winch_sensor_driver.yaml', can=True)
         ctl = g.start('hcs_controller', 'controller', 'controller.yaml')
-        low = g.start('hcs_controller', 'servo_driver', 'servo_driver.yaml', {'realtime_priority': 0},
+        low = g.start('hcs_drivers', 'servo_driver', 'servo_driver.yaml', {'realtime_priority': 0},
                       can=True)
         for proc in (drv, ctl):
             # all threads (DDS, CAN receive, executor); the log says so too
@@ -66,7 +66,7 @@ def test_a_refused_priority_is_reported_and_the_node_runs(tmp_path):
         prefix = []   # this machine refuses it already
     with Graph(tmp_path) as g:
         g.start_can(rt_priority=0)
-        drv = g.start('hcs_controller', 'winch_sensor_driver', 'winch_sensor_driver.yaml', can=True,
+        drv = g.start('hcs_drivers', 'winch_sensor_driver', 'winch_sensor_driver.yaml', can=True,
                       prefix=prefix)
         wait_for(lambda: 'scheduling: denied' in drv.log_text(), 30.0, what='the refusal in the log')
         assert thread_policies(drv.pid) == {('SCHED_OTHER', 0)}
@@ -104,7 +104,7 @@ def test_priority_is_validated():
 def test_out_of_range_priority_is_a_start_error(tmp_path):
     with Graph(tmp_path) as g:
         g.start_can()
-        p = g.start('hcs_controller', 'winch_sensor_driver', 'winch_sensor_driver.yaml',
+        p = g.start('hcs_drivers', 'winch_sensor_driver', 'winch_sensor_driver.yaml',
                     {'realtime_priority': 120}, can=True)
         wait_for(lambda: not p.alive(), 30.0, what='driver exit')
         assert p.proc.poll() == 2, p.log_text()

@@ -10,7 +10,7 @@ import pytest
 
 pytest.importorskip('rclpy')
 
-from hcs_common.graph import Graph, wait_for  # noqa: E402
+from hcs_sim_tools.graph import Graph, wait_for  # noqa: E402
 from hcs_common.ros_helpers import executor_kind  # noqa: E402
 
 
@@ -33,7 +33,7 @@ def test_executor_kind_follows_the_parameter():
 def test_an_unknown_executor_is_a_start_error(tmp_path):
     with Graph(tmp_path) as g:
         g.start_can()
-        p = g.start('hcs_controller', 'mru_driver', 'mru_driver.yaml', {'executor': 'bogus'}, can=True)
+        p = g.start('hcs_drivers', 'mru_driver', 'mru_driver.yaml', {'executor': 'bogus'}, can=True)
         wait_for(lambda: not p.alive(), 30.0, what='driver exit')
         assert p.proc.poll() == 2, p.log_text()
         assert 'configuration error' in p.log_text() and 'executor' in p.log_text()

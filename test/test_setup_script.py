@@ -7,7 +7,7 @@ import shutil
 import subprocess
 import time
 
-from hcs_common.graph import repo_root
+from hcs_sim_tools.graph import repo_root
 
 SETUP = str(repo_root() / 'scripts' / 'setup.sh')
 

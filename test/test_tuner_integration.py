@@ -28,7 +28,7 @@ import time
 import numpy as np
 import pytest
 
-from hcs_common.graph import Graph, wait_for
+from hcs_sim_tools.graph import Graph, wait_for
 
 rclpy = pytest.importorskip('rclpy')
 
@@ -149,13 +149,13 @@ def test_tuner_halves_the_tracking_error(tmp_path):
             g.start_can()
             g.start('hcs_plant_sim', 'plant_sim', 'plant_sim.yaml', PLANT, can=True)
             for exe, params in DRIVERS.items():
-                g.start('hcs_controller', exe, f'{exe}.yaml', params, can=True)
+                g.start('hcs_drivers', exe, f'{exe}.yaml', params, can=True)
             g.start('hcs_controller', 'controller', 'controller.yaml', dict(CONTROLLER))
             g.start('hcs_ga_tuner', 'tuner', 'tuner.yaml', TUNER)
             # arm only once the controller's inputs flow (a cold start under load otherwise
             # trips its input watchdogs before the first frames arrive)
             wait_for(lambda: len(probe.truth) > 50 and len(probe.status) > 50, 60.0, what='graph running')
-            g.start('hcs_controller', 'mode_client', 'mode_client.yaml', extra_args=['--scenario', SCENARIO])
+            g.start('hcs_sim_tools', 'mode_client', 'mode_client.yaml', extra_args=['--scenario', SCENARIO])
 
             def compensating():
                 with probe.lock:

@@ -17,7 +17,7 @@ from rcl_interfaces.msg import SetParametersResult  # noqa: E402
 from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
-from hcs_common.graph import allocate_domain_id, wait_for  # noqa: E402
+from hcs_sim_tools.graph import allocate_domain_id, wait_for  # noqa: E402
 from hcs_common.paths import config_dir  # noqa: E402
 from hcs_ga_tuner.node import TunerNode  # noqa: E402
 from hcs_ga_tuner.objective import Scores  # noqa: E402
@@ -240,7 +240,7 @@ def test_no_push_outside_compensating(graph):
 
 
 def test_executable_rejects_inverted_bounds_with_a_clear_error(tmp_path):
-    from hcs_common.graph import Graph
+    from hcs_sim_tools.graph import Graph
     with Graph(tmp_path) as g:
         proc = g.start('hcs_ga_tuner', 'tuner', 'tuner.yaml', {'kp_min': 5.0, 'kp_max': 1.0})
         wait_for(lambda: not proc.alive(), TIMEOUT, what='tuner exit')
@@ -250,7 +250,7 @@ def test_executable_rejects_inverted_bounds_with_a_clear_error(tmp_path):
 
 
 def test_executable_runs_and_stops_cleanly_on_sigint(tmp_path):
-    from hcs_common.graph import Graph
+    from hcs_sim_tools.graph import Graph
     with Graph(tmp_path) as g:
         proc = g.start('hcs_ga_tuner', 'tuner', 'tuner.yaml')
         wait_for(lambda: 'pushes to' in proc.log_text(), TIMEOUT, what='tuner start-up line')

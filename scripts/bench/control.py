@@ -18,7 +18,7 @@ sea realisations (seeds) for every variant:
            without either, the improved GA's best accepted gains of the last
            `./scripts/bench.sh ga` (runs/bench/ga.json, paper cases); not available
            for a scenario without GA gains
-Figures (hcs_controller.evaluation, i.e. hcs_common.metrics): compensation ratio,
+Figures (hcs_sim_tools.evaluation, i.e. hcs_common.metrics): compensation ratio,
 RMS tracking error, overshoot of the isolated setpoint step response and steady-state
 error (both n/a for a setpoint of 0), raw overshoot (waves included), and what the
 winch could do: the first sample at full spool (time, rope length), the ratio and
@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hcs_controller.evaluation import evaluate, with_duration
+from hcs_sim_tools.evaluation import evaluate, with_duration
 from hcs_controller.settings import settings_from_yaml
 from hcs_plant_sim.scenario import load_scenario
 

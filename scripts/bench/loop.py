@@ -61,11 +61,11 @@ from pathlib import Path
 import can
 import numpy as np
 
-from hcs_common.can_bus import open_bus
-from hcs_common.can_codec import CanCodec
-from hcs_common.graph import Graph, repo_root
-from hcs_controller.drivers.device_sim import DeviceEmulator, FrameRecorder
-from hcs_controller.drivers.servo import MODE_ENUM
+from hcs_can.bus import open_bus
+from hcs_can.codec import CanCodec
+from hcs_sim_tools.graph import Graph, repo_root
+from hcs_sim_tools.device_sim import DeviceEmulator, FrameRecorder
+from hcs_drivers.servo_frames import MODE_ENUM
 
 ROOT = repo_root()
 OUT = ROOT / 'runs' / 'bench' / 'loop.json'
@@ -78,7 +78,7 @@ TARGETS = {'200': {'separate_p99_ms': 2.0, 'single_process_p99_ms': 1.0, 'missed
 
 ECHO = r'''
 import sys, can
-from hcs_common.can_bus import open_bus
+from hcs_can.bus import open_bus
 from hcs_common.realtime import apply_to_process
 apply_to_process(int(sys.argv[2]))
 bus = open_bus('remote', sys.argv[1], can_filters=[{'can_id': 0x7F0, 'can_mask': 0x7FF, 'extended': False}])
@@ -189,7 +189,7 @@ def wait(pred, timeout_s, what):
 
 def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
             extra_params: dict | None = None) -> dict:
-    from hcs_controller.nodes.probe import Probe  # rclpy only here
+    from hcs_sim_tools.probe import Probe  # rclpy only here
     log_dir = LOGS / f'{topology}_{int(rate_hz)}'
     g = Graph(log_dir)
     probe = devices = recorder = rtt_bus = None
@@ -200,7 +200,7 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
             g.start('hcs_controller', 'single_process', 'single_process.yaml', cp, can=True)
         else:
             for exe in ('mru_driver', 'winch_sensor_driver', 'servo_driver'):
-                g.start('hcs_controller', exe, f'{exe}.yaml', can=True)
+                g.start('hcs_drivers', exe, f'{exe}.yaml', can=True)
             g.start('hcs_controller', 'controller', 'controller.yaml', cp)
         # the probe listens to /diagnostics only: deserialising 500 Hz topics in this
         # process would load the very process that does the timing

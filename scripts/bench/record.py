@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hcs_common.graph import Graph, wait_for
+from hcs_sim_tools.graph import Graph, wait_for
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / 'runs' / 'bench' / 'record.json'
@@ -64,7 +64,7 @@ def throughput(tmp: Path, write: bool, a) -> dict:
         start_at = time.time() + 10.0   # both publishers start together, after discovery
         for h, idx in enumerate(halves):
             pubs.append(g.start_python(f'pub{h}', [
-                '-m', 'hcs_bag.testing_pub', '--node-name', f'bench_pub{h}', '--prefix', f'/bench/p{h}_',
+                '-m', 'hcs_sim_tools.load_publisher', '--node-name', f'bench_pub{h}', '--prefix', f'/bench/p{h}_',
                 '--topics', str(len(idx)), '--rate', str(a.rate), '--duration', str(a.duration),
                 '--size', '100', '--report', str(tmp / f'pub{h}_{int(write)}.json'),
                 '--wait-timeout', '60', '--start-at', f'{start_at:.3f}', '--depth', str(a.pub_depth)]))
@@ -107,7 +107,7 @@ def throughput(tmp: Path, write: bool, a) -> dict:
 
 def player_timing(tmp: Path) -> dict:
     from hcs_bag.bag_reader import Bag
-    from hcs_bag.testing import synthetic_run
+    from hcs_sim_tools.synthetic_bag import synthetic_run
     bag = tmp / 'play.mcap'
     counts = synthetic_run(str(bag), duration_s=10.0, rate_hz=50.0)
     b = Bag(str(bag))
@@ -115,7 +115,7 @@ def player_timing(tmp: Path) -> dict:
     topics = [f'{t}:{typ}' for t, typ in b.topic_types().items()]
     got_path = tmp / 'got.pickle'
     with Graph(tmp / 'logs_play') as g:
-        g.start_python('sub', ['-m', 'hcs_bag.testing_sub', '--expect', str(sum(counts.values())),
+        g.start_python('sub', ['-m', 'hcs_sim_tools.load_subscriber', '--expect', str(sum(counts.values())),
                                '--timeout', '120', '--out', str(got_path)]
                        + [x for t in topics for x in ('--topic', t)])
         player = g.start('hcs_bag', 'player', 'player.yaml',

@@ -12,11 +12,7 @@ setup(
     ],
     install_requires=['setuptools'],
     zip_safe=True,
-    description='Shared ROS-free cores of hcs: CAN codec over the DBC, metrics, config validation, ROS helpers.',
+    description='Shared helpers of hcs: config validation, paths, metrics, real-time scheduling, rclpy shell helpers.',
     license='Apache-2.0',
-    entry_points={
-        'console_scripts': [],
-        # python-can's interface plugins: the simulation CAN server's per-client bus
-        'can.interface': ['filtered_virtual = hcs_common.can_filtered_virtual:FilteredVirtualBus'],
-    },
+    entry_points={'console_scripts': []},
 )

@@ -3,12 +3,13 @@
 <package format="3">
   <name>hcs_controller</name>
   <version>0.1.0</version>
-  <description>Heave-compensation PID controller, safety state machine and CAN drivers.</description>
+  <description>Heave-compensation control law (PID eq. 15, feedforward), safety state machine, controller node.</description>
   <maintainer email="hcs@example.org">hcs developers</maintainer>
   <license>Apache-2.0</license>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>hcs_msgs</exec_depend>
   <exec_depend>hcs_common</exec_depend>
+  <exec_depend>hcs_drivers</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <export>

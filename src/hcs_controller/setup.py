@@ -12,14 +12,10 @@ setup(
     ],
     install_requires=['setuptools'],
     zip_safe=True,
-    description='Heave-compensation PID controller, safety state machine and CAN drivers.',
+    description='Heave-compensation control law (PID eq. 15, feedforward), safety state machine, controller node.',
     license='Apache-2.0',
     entry_points={'console_scripts': [
         'controller=hcs_controller.nodes.controller_node:main',
-        'mru_driver=hcs_controller.nodes.mru_driver:main',
-        'winch_sensor_driver=hcs_controller.nodes.winch_sensor_driver:main',
-        'servo_driver=hcs_controller.nodes.servo_driver:main',
         'single_process=hcs_controller.nodes.single_process:main',
-        'mode_client=hcs_controller.nodes.mode_client:main',
     ]},
 )

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 from mcap.writer import CompressionType, Writer
 
-from .schema import MESSAGE_ENCODING, SCHEMA_ENCODING, TopicInfo
+from hcs_bag.schema import MESSAGE_ENCODING, SCHEMA_ENCODING, TopicInfo
 
 PROFILE = 'ros2'
 LIBRARY = 'hcs_bag'

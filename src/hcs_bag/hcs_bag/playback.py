@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .bag_reader import Bag, RawMessage
-from .qos import DURABILITY_TRANSIENT_LOCAL, RELIABILITY_BEST_EFFORT, parse_qos_yaml
-from .topic_filter import TopicFilter
+from hcs_bag.bag_reader import Bag, RawMessage
+from hcs_bag.qos import DURABILITY_TRANSIENT_LOCAL, RELIABILITY_BEST_EFFORT, parse_qos_yaml
+from hcs_bag.topic_filter import TopicFilter
 
 
 @dataclass

@@ -21,10 +21,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from hcs_common.ros_helpers import (OK, WARN, DiagnosticsPublisher, ParameterConfigError,
                                     ParamSpec, declare_parameters, diag_status)
 
-from .bag_reader import BagError
-from .playback import due_wall_ns, load_plan
-from .topic_filter import TopicFilter
-from .typesupport import get_message
+from hcs_bag.bag_reader import BagError
+from hcs_bag.playback import due_wall_ns, load_plan
+from hcs_bag.topic_filter import TopicFilter
+from hcs_bag.typesupport import get_message
 
 PARAMS = [
     ParamSpec('input', 'string', 'MCAP file to play', fallback=''),

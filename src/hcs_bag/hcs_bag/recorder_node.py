@@ -25,11 +25,11 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
 from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, ParamSpec,
                                     declare_parameters, diag_status)
 
-from .bag_writer import BagWriteError, BagWriter
-from .qos import Qos, adapt_to_offers, qos_yaml
-from .schema import SchemaError, TopicInfo, header_stamp_ns
-from .topic_filter import TopicFilter
-from .typesupport import get_message
+from hcs_bag.bag_writer import BagWriteError, BagWriter
+from hcs_bag.qos import Qos, adapt_to_offers, qos_yaml
+from hcs_bag.schema import SchemaError, TopicInfo, header_stamp_ns
+from hcs_bag.topic_filter import TopicFilter
+from hcs_bag.typesupport import get_message
 
 PARAMS = [
     ParamSpec('output', 'string', 'MCAP file to write (split files get _1, _2, ... suffixes)',

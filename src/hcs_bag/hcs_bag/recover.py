@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from mcap.records import Channel, Message, Metadata, Schema
 from mcap.writer import CompressionType, Writer
 
-from .bag_reader import BagError, ScanReport, scan
-from .bag_writer import LIBRARY, PROFILE
+from hcs_bag.bag_reader import BagError, ScanReport, scan
+from hcs_bag.bag_writer import LIBRARY, PROFILE
 
 
 @dataclass

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .bag_reader import BagError
+from hcs_bag.bag_reader import BagError
 
 
 def main(argv=None) -> int:
@@ -14,7 +14,7 @@ def main(argv=None) -> int:
     ap.add_argument('input', help='truncated or damaged .mcap')
     ap.add_argument('-o', '--output', required=True, help='where to write the repaired .mcap')
     args = ap.parse_args(argv)
-    from .recover import recover
+    from hcs_bag.recover import recover
     try:
         res = recover(args.input, args.output)
     except BagError as exc:

@@ -20,7 +20,7 @@ Every figure is computed with the one definition in ``hcs_common.metrics``:
 CAN counts come from ``/diagnostics``: cumulative KeyValues per status name. Decoded =
 key ``accepted`` (or ``frames_decoded``), rejected = ``rejected_total`` (or
 ``frames_rejected``), per reason = ``rejected_<reason>`` with a reason of
-``hcs_common.can_codec.REJECT_REASONS``.
+``hcs_can.codec.REJECT_REASONS``.
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ import numpy as np
 
 from hcs_common import metrics
 
-from .bag_reader import Bag
+from hcs_bag.bag_reader import Bag
 
 TRUTH = '/hcs/sim/truth'
 STATUS = '/hcs/controller/status'

@@ -5,7 +5,7 @@ import argparse
 import os
 import sys
 
-from .bag_reader import BagError
+from hcs_bag.bag_reader import BagError
 
 
 def main(argv=None) -> int:
@@ -23,7 +23,7 @@ def main(argv=None) -> int:
     except OSError as exc:
         print(f'report: cannot create {out}: {exc.strerror}', file=sys.stderr)
         return 1
-    from .report import load, summarize, write_summary
+    from hcs_bag.report import load, summarize, write_summary
     try:
         run = load(args.mcap)
     except BagError as exc:
@@ -35,7 +35,7 @@ def main(argv=None) -> int:
     summary = summarize(run)
     write_summary(summary, os.path.join(out, 'summary.json'))
     if not args.no_png:
-        from .report_plot import plot, write_html
+        from hcs_bag.report_plot import plot, write_html
         plot(run, summary, os.path.join(out, 'report.png'))
         if not args.no_html:
             write_html(summary, 'report.png', os.path.join(out, 'report.html'))

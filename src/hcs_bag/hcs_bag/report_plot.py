@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .report import (HANGING_RAD, MRU, SERVO, STATUS, TRUTH, TUNER, RunData, phases_of,
+from hcs_bag.report import (HANGING_RAD, MRU, SERVO, STATUS, TRUTH, TUNER, RunData, phases_of,
                      swing_from_vertical)
 
 MODE_COLOURS = {'IDLE': '#eeeeee', 'ARMED': '#fff3c4', 'COMPENSATING': '#d9f2d9',

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from hcs_bag.report import load, setpoint_steps, summarize
-from hcs_bag.testing import synthetic_run
+from hcs_sim_tools.synthetic_bag import synthetic_run
 
 
 @pytest.fixture(scope='module')

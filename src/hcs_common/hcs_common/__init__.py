@@ -1,1 +1,2 @@
-"""Shared ROS-free cores of hcs: CAN codec over the DBC, metrics, config validation, ROS helpers."""
+"""Shared ROS-free helpers of hcs: strict config loading and validation, paths, metrics,
+real-time scheduling; ros_helpers holds the rclpy shell helpers the nodes share."""

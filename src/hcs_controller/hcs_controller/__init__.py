@@ -1,1 +1,2 @@
-"""Heave-compensation PID controller, safety state machine and CAN drivers."""
+"""The heave-compensation control law (PID eq. 15, setpoint, feedforward, valve map), the
+safety state machine and watchdogs, and the controller node."""

@@ -49,11 +49,11 @@ import math
 
 import numpy as np
 
-from .feedforward import Feedforward, crane_tip_vz_mps
-from .pid import Pid
-from .settings import merge_law_settings, settings_from_yaml  # noqa: F401 (re-export)
-from .setpoint import SetpointRamp
-from .valve_gain import ValveGain
+from hcs_controller.feedforward import Feedforward, crane_tip_vz_mps
+from hcs_controller.pid import Pid
+from hcs_controller.settings import merge_law_settings, settings_from_yaml  # noqa: F401 (re-export)
+from hcs_controller.setpoint import SetpointRamp
+from hcs_controller.valve_gain import ValveGain
 
 MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP')
 SAFE_MODES = ('HOLD', 'FAULT', 'STOP')

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .modes import (FAULT_ESTOP, FAULT_INVALID_STATUS, FAULT_MRU_TIMEOUT, FAULT_NON_FINITE,
+from hcs_controller.modes import (FAULT_ESTOP, FAULT_INVALID_STATUS, FAULT_MRU_TIMEOUT, FAULT_NON_FINITE,
                     FAULT_OVER_PRESSURE, FAULT_ROPE_LENGTH, FAULT_ROPE_SPEED,
                     FAULT_SENSOR_TIMEOUT)
 

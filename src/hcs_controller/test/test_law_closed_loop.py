@@ -19,7 +19,7 @@ import pytest
 
 pytest.importorskip('hcs_plant_sim.closed_loop')
 
-from hcs_controller.evaluation import evaluate  # noqa: E402
+from hcs_sim_tools.evaluation import evaluate  # noqa: E402
 from hcs_controller.settings import settings_from_yaml  # noqa: E402
 from hcs_plant_sim.scenario import load_scenario  # noqa: E402
 

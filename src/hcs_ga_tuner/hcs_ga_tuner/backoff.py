@@ -1,7 +1,7 @@
 """Exponential back-off for retrying a rejected or unanswered gain update (ROS-free)."""
 from __future__ import annotations
 
-from .ga_base import check_float
+from hcs_ga_tuner.ga_base import check_float
 
 
 class Backoff:

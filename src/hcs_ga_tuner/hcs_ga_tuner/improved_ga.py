@@ -37,7 +37,7 @@ import numpy as np
 
 from hcs_common.config import ConfigError
 
-from .ga_base import (SELECTION_QUANTILE, GAResult, GeneticAlgorithm, Objective, arithmetic_crossover, check_float,
+from hcs_ga_tuner.ga_base import (SELECTION_QUANTILE, GAResult, GeneticAlgorithm, Objective, arithmetic_crossover, check_float,
                       fitness_from_objective, ranks_ascending)
 
 # defaults (config/tuner.yaml carries the tuner's own)

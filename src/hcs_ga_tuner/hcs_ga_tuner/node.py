@@ -30,10 +30,10 @@ from hcs_common.ros_helpers import (OK, WARN, ERROR, DiagnosticsPublisher, Param
                                     declare_parameters, diag_status, finite_guard, now_msg, run_nodes)
 from hcs_msgs.msg import ControllerStatus, MruMotion, TuningReport, WinchState
 
-from .backoff import Backoff
-from .objective import AcceptanceLimits, ObjectiveWeights
-from .online import OnlineTuner, TunerConfig
-from .sea_state import SeaStateEstimator
+from hcs_ga_tuner.backoff import Backoff
+from hcs_ga_tuner.objective import AcceptanceLimits, ObjectiveWeights
+from hcs_ga_tuner.online import OnlineTuner, TunerConfig
+from hcs_ga_tuner.sea_state import SeaStateEstimator
 
 NODE_NAME = 'tuner'
 
@@ -165,7 +165,7 @@ class TunerNode(Node):
         self.estimator = SeaStateEstimator(p['sea_window_s'], p['sea_min_window_s'], p['sea_min_freq_radps'],
                                            p['sea_max_freq_radps'])
         if evaluator_factory is None:
-            from . import sea_model  # plant + controller cores (heavy); config errors surface here
+            from hcs_ga_tuner import sea_model  # plant + controller cores (heavy); config errors surface here
             self.model = sea_model.ModelBuilder(p['scenario'], p['controller_params_file'] or None,
                                                 self.weights, self.limits, p['horizon_s'],
                                                 p['model_control_dt_s'], p['model_seed'],

@@ -46,7 +46,7 @@ import numpy as np
 from hcs_common import metrics
 from hcs_common.config import ConfigError
 
-from .ga_base import check_float
+from hcs_ga_tuner.ga_base import check_float
 
 SOURCE = 'hcs_ga_tuner.objective'
 RECORD = ('relative_velocity_mps', 'load_pressure_pa', 'rope_speed_mps')   # truth fields read here

@@ -37,11 +37,11 @@ import numpy as np
 
 from hcs_common.config import ConfigError
 
-from .ga_base import Bounds, check_float, check_int
-from .improved_ga import ImprovedGA
-from .objective import Scores, penalised_objective
-from .sea_state import SeaState
-from .traditional_ga import TraditionalGA
+from hcs_ga_tuner.ga_base import Bounds, check_float, check_int
+from hcs_ga_tuner.improved_ga import ImprovedGA
+from hcs_ga_tuner.objective import Scores, penalised_objective
+from hcs_ga_tuner.sea_state import SeaState
+from hcs_ga_tuner.traditional_ga import TraditionalGA
 
 SOURCE = 'tuner'
 GAIN_NAMES = ('kp', 'ki', 'kd')

@@ -20,9 +20,9 @@ import numpy as np
 
 from hcs_common.config import ConfigError
 
-from .ga_base import check_float
-from .objective import AcceptanceLimits, ObjectiveWeights, PopulationEvaluator
-from .sea_state import SeaState
+from hcs_ga_tuner.ga_base import check_float
+from hcs_ga_tuner.objective import AcceptanceLimits, ObjectiveWeights, PopulationEvaluator
+from hcs_ga_tuner.sea_state import SeaState
 
 SOURCE = 'tuner'
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from hcs_common.config import ConfigError
 
-from .ga_base import check_float
+from hcs_ga_tuner.ga_base import check_float
 
 
 @dataclass(frozen=True)

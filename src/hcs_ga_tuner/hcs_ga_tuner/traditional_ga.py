@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ga_base import (SELECTION_QUANTILE, GAResult, GeneticAlgorithm, Objective, arithmetic_crossover, check_float,
+from hcs_ga_tuner.ga_base import (SELECTION_QUANTILE, GAResult, GeneticAlgorithm, Objective, arithmetic_crossover, check_float,
                       fitness_from_objective)
-from .improved_ga import selection_probabilities
+from hcs_ga_tuner.improved_ga import selection_probabilities
 
 CROSSOVER_RATE = 0.8
 MUTATION_RATE = 0.05

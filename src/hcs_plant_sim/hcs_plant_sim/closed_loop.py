@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .plant import TRUTH_KEYS, TRUTH_NEEDS, BatchPlant
+from hcs_plant_sim.plant import TRUTH_KEYS, TRUTH_NEEDS, BatchPlant
 
 _BRAKE_RELEASED = ('COMPENSATING',)
 

@@ -1,6 +1,6 @@
 """Emulated CAN devices of the plant (no rclpy): MRU, winch sensors, servo amplifier.
 
-Every frame is encoded / decoded only through `hcs_common.can_codec.CanCodec` with
+Every frame is encoded / decoded only through `hcs_can.codec.CanCodec` with
 config/hcs.dbc (alive counter, CRC-8, DLC and range checks live there).
 
 Devices take one plant's sensor sample (`BatchPlant.sensors()` row as a dict of floats)
@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from hcs_common.can_codec import AliveCounter, CounterMonitor, FrameError
+from hcs_can.codec import AliveCounter, CounterMonitor, FrameError
 
 MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP')
 SAFE_MODES = ('HOLD', 'FAULT', 'STOP')

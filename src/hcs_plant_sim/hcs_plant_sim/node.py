@@ -22,16 +22,17 @@ import numpy as np
 from rclpy.duration import Duration
 from rclpy.node import Node
 
-from hcs_common.can_bus import SupervisedBus
-from hcs_common.can_codec import CanCodec
+from hcs_can.bus import SupervisedBus
+from hcs_can.sim.batch_send import batch_writer
+from hcs_can.codec import CanCodec
 from hcs_common.ros_helpers import (EXECUTOR_PARAM, ERROR, OK, WARN, DiagnosticsPublisher,
                                     ParamSpec, declare_parameters, diag_status, finite_guard, run_nodes)
 from hcs_msgs.msg import PlantTruth
 
-from .devices import DeckRangeSensor, Mru, ServoAmplifier, WinchSensors
-from .params import load_plant_params
-from .plant import TRUTH_KEYS, BatchPlant
-from .scenario import load_scenario
+from hcs_plant_sim.devices import DeckRangeSensor, Mru, ServoAmplifier, WinchSensors
+from hcs_plant_sim.params import load_plant_params
+from hcs_plant_sim.plant import TRUTH_KEYS, BatchPlant
+from hcs_plant_sim.scenario import load_scenario
 
 PARAMS = [
     ParamSpec('scenario', 'string', 'scenario name (config/scenarios) or YAML path', read_only=True),
@@ -97,8 +98,9 @@ class PlantSimNode(Node):
                                           seed=p['seed'] + 303)
         self.servo = ServoAmplifier(self.codec, p['servo_timeout_s'], p['servo_status_rate_hz'])
         filters = self.codec.acceptance_filters(('SERVO_CMD',)) if p['can_acceptance_filter'] else None
+        # the frames of one sensor instant go out in one write on the simulation's relay
         self.bus = SupervisedBus(p['can_interface'], p['can_channel'], p['can_bitrate'],
-                                 can_filters=filters)
+                                 can_filters=filters, batch_writer=batch_writer)
         self.truth_pub = self.create_publisher(PlantTruth, '/hcs/sim/truth', 10)
         self.truth_period = 1.0 / p['truth_rate_hz']
         self._next_truth = 0.0

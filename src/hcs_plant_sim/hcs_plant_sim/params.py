@@ -12,7 +12,7 @@ from pathlib import Path
 
 from hcs_common.config import ConfigError, Field, Schema, load_yaml, non_negative, positive
 
-from . import vessel as _vessel
+from hcs_plant_sim import vessel as _vessel
 
 
 def _vec3(v):

@@ -41,10 +41,10 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from . import hydraulics as hyd
-from . import vessel as ves
-from . import waves
-from .params import load_plant_params, merge_overrides
+from hcs_plant_sim import hydraulics as hyd
+from hcs_plant_sim import vessel as ves
+from hcs_plant_sim import waves
+from hcs_plant_sim.params import load_plant_params, merge_overrides
 
 TRUTH_KEYS = ('wave_elevation_m', 'crane_tip_z_m', 'crane_tip_vz_mps', 'target_deck_z_m',
               'target_deck_vz_mps', 'payload_z_m', 'payload_vz_mps', 'relative_velocity_mps',

@@ -32,8 +32,8 @@ from pathlib import Path
 from hcs_common.config import ConfigError, Field, Schema, load_yaml, non_negative, positive
 from hcs_common.paths import scenario_path
 
-from . import vessel as _vessel
-from .waves import SEA_STATE_PRESETS
+from hcs_plant_sim import vessel as _vessel
+from hcs_plant_sim.waves import SEA_STATE_PRESETS
 
 TIMELINE_MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD')
 
@@ -151,7 +151,7 @@ def validate_scenario(data: dict, source, expected_name: str | None = None) -> S
     po = d['plant_overrides']
     if po is not None:
         # validated against the plant schema now (errors name the scenario file)
-        from .params import load_plant_params, merge_overrides
+        from hcs_plant_sim.params import load_plant_params, merge_overrides
         merge_overrides(load_plant_params(), po, source)
     return Scenario(name=d['name'], description=d['description'], duration_s=d['duration_s'],
                     seed=d['seed'], sea=sea, payload_mass_kg=d['payload_mass_kg'],

@@ -13,8 +13,8 @@ import numpy as np
 
 from hcs_common.paths import scenario_names
 
-from .plant import BatchPlant
-from .scenario import load_scenario
+from hcs_plant_sim.plant import BatchPlant
+from hcs_plant_sim.scenario import load_scenario
 
 
 def demand(scenario, duration_s: float | None = None, dt_s: float = 0.05) -> dict:

@@ -3,7 +3,7 @@ import can
 import numpy as np
 import pytest
 
-from hcs_common.can_codec import AliveCounter, CanCodec, frame_crc
+from hcs_can.codec import AliveCounter, CanCodec, frame_crc
 from hcs_plant_sim.devices import Mru, ServoAmplifier, WinchSensors
 
 CODEC = CanCodec()

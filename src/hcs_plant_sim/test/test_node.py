@@ -11,8 +11,8 @@ import time
 import can
 import pytest
 
-from hcs_common.can_codec import AliveCounter, CanCodec
-from hcs_common.graph import Graph
+from hcs_can.codec import AliveCounter, CanCodec
+from hcs_sim_tools.graph import Graph
 
 pytestmark = pytest.mark.graph
 rclpy = pytest.importorskip('rclpy')

@@ -52,11 +52,11 @@ from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, Param
 from hcs_msgs.msg import ControllerStatus, EStop, MruMotion, ServoCommand, WinchState
 from hcs_msgs.srv import SetMode
 
-from .. import settings as S
-from ..law import HeaveControlLaw
-from ..modes import Mode, ModeMachine, flag_names
-from ..pid import Pid
-from ..watchdog import Limits, SafetyMonitor
+from hcs_controller import settings as S
+from hcs_controller.law import HeaveControlLaw
+from hcs_controller.modes import Mode, ModeMachine, flag_names
+from hcs_controller.pid import Pid
+from hcs_controller.watchdog import Limits, SafetyMonitor
 
 SENSOR_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                         history=HistoryPolicy.KEEP_LAST)

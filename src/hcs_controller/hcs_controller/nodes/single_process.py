@@ -19,10 +19,10 @@ import sys
 from hcs_common import paths
 from hcs_common.ros_helpers import run_nodes
 
-from .driver_base import tune_process_for_latency
-from .mru_driver import MruDriver
-from .servo_driver import ServoDriver
-from .winch_sensor_driver import WinchSensorDriver
+from hcs_drivers.nodes.driver_base import tune_process_for_latency
+from hcs_drivers.nodes.mru_driver import MruDriver
+from hcs_drivers.nodes.servo_driver import ServoDriver
+from hcs_drivers.nodes.winch_sensor_driver import WinchSensorDriver
 
 NODE_YAMLS = ('controller', 'mru_driver', 'winch_sensor_driver', 'servo_driver')
 

@@ -1,0 +1,84 @@
+"""Receive side of every CAN driver, without ROS.
+
+`FrameReceiver.process(msg)` validates one python-can Message with the project's
+CanCodec (flags, ID, DLC, CRC-8, DBC ranges) and the alive counter (CounterMonitor)
+and counts what happened, so that for every frame seen
+
+    rx == accepted + ignored + sum(rejected.values())
+
+`accepted`: a valid frame this driver consumes; `ignored`: a valid DBC frame meant
+for another node (the bus is shared), not decoded further; `rejected[reason]`:
+reasons are hcs_can.codec.REJECT_REASONS. It never raises on bad input.
+"""
+from __future__ import annotations
+
+
+import can
+
+from hcs_can.codec import REJECT_REASONS, CanCodec, CounterMonitor, Decoded, FrameError
+
+# Reasons a frame is rejected on receive (non_finite exists only on encode).
+RX_REJECT_REASONS = tuple(r for r in REJECT_REASONS if r != 'non_finite')
+
+
+class FrameReceiver:
+    def __init__(self, codec: CanCodec, frame_names: list[str] | tuple[str, ...],
+                 accept_repeat=None):
+        """accept_repeat(dec) -> bool: a frame with a repeated alive counter is still
+        accepted when this says so (fail-safe content, e.g. an active E-stop)."""
+        self.codec = codec
+        self.accept_repeat = accept_repeat
+        self.repeats_accepted = 0
+        self.wanted = {codec.frame_id(n): n for n in frame_names}
+        self.known = {codec.frame_id(n) for n in codec.frame_names}
+        self.counters = CounterMonitor()
+        self.rx = 0
+        self.accepted = 0
+        self.ignored = 0
+        self.rejected = {r: 0 for r in RX_REJECT_REASONS}
+        self.internal_errors = 0
+        self.last_reject = ''
+
+    def process(self, msg: can.Message) -> Decoded | None:
+        """The decoded frame if this driver consumes it, else None (counted)."""
+        self.rx += 1
+        try:
+            fid = msg.arbitration_id
+            if (not msg.is_error_frame and not msg.is_remote_frame and not msg.is_extended_id
+                    and fid in self.known and fid not in self.wanted):
+                # A valid-looking frame for another node: not ours to validate.
+                self.ignored += 1
+                return None
+            dec = self.codec.decode_message(msg)
+            if self.counters.check(dec.frame_id, dec.counter) == 'repeat':
+                if self.accept_repeat is not None and self.accept_repeat(dec):
+                    self.repeats_accepted += 1
+                else:
+                    raise FrameError('counter', f'{dec.name}: counter {dec.counter} repeated')
+        except FrameError as exc:
+            reason = exc.reason if exc.reason in self.rejected else 'dlc'
+            self.rejected[reason] += 1
+            self.last_reject = str(exc)
+            return None
+        except Exception as exc:  # noqa: BLE001 - a malformed Message object; never crash the loop
+            # counted under 'dlc' (the only way a frame object breaks decode is its data)
+            self.internal_errors += 1
+            self.rejected['dlc'] += 1
+            self.last_reject = f'malformed frame: {type(exc).__name__}: {exc}'
+            return None
+        self.accepted += 1
+        return dec
+
+    @property
+    def rejected_total(self) -> int:
+        return sum(self.rejected.values())
+
+    def stats(self) -> dict:
+        d = {'rx': self.rx, 'accepted': self.accepted, 'ignored': self.ignored,
+             'rejected_total': self.rejected_total, 'counter_jumps': self.counters.jumps}
+        d.update({f'rejected_{k}': v for k, v in self.rejected.items()})
+        if self.repeats_accepted:
+            d['repeated_counter_accepted'] = self.repeats_accepted
+        if self.internal_errors:
+            d['malformed_frames'] = self.internal_errors
+        return d

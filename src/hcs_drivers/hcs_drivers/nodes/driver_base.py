@@ -1,0 +1,209 @@
+"""Shared shell of the three CAN driver nodes.
+
+Declares the bus parameters (CONTRACTS.md: can_interface, can_channel, can_bitrate,
+dbc_file), opens the DBC codec and a SupervisedBus (reconnects after bus errors
+without restarting the node), runs one receive thread that validates every frame
+(drivers.rx_core.FrameReceiver) and hands accepted frames to `on_frame` right
+in that thread (publishing from it: no executor hop, no polling sleep), and
+publishes rx/tx/rejected-by-reason/bus-error/reconnect counters on /diagnostics.
+
+A missing/corrupt DBC or an unusable interface/channel raises ValueError during
+construction: run_nodes prints one line and exits 2.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+
+import can
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from hcs_can.bus import BusConfigError, SupervisedBus
+from hcs_can.codec import CanCodec, Decoded
+from hcs_common.ros_helpers import (EXECUTOR_PARAM, ERROR, OK, WARN, DiagnosticsPublisher,
+                                    ParamSpec, declare_parameters, diag_status, finite_guard)
+
+from hcs_drivers.frame_receiver import FrameReceiver
+
+BUS_PARAMS = [
+    ParamSpec('can_interface', 'string',
+              "python-can interface: 'socketcan' on a vessel, 'remote' or 'virtual' in simulation",
+              read_only=True),
+    ParamSpec('can_channel', 'string',
+              "channel: 'can0' (socketcan), 'ws://127.0.0.1:PORT/' (remote), a name (virtual)",
+              read_only=True),
+    ParamSpec('can_bitrate', 'int', 'bit/s; 0 = leave the bus its own', min=0, max=8_000_000,
+              read_only=True),
+    ParamSpec('dbc_file', 'string', "DBC path; '' = config/hcs.dbc", read_only=True),
+    ParamSpec('can_acceptance_filter', 'bool',
+              'open the bus with filters for the DBC frames this node consumes (kernel on '
+              'socketcan, server side on remote); false = receive and count every frame',
+              read_only=True),
+    ParamSpec('recv_timeout_s', 'double',
+              'receive-thread wake-up when the bus is silent (only for shutdown checks)',
+              min=0.001, max=5.0, read_only=True),
+    ParamSpec('reconnect_backoff_s', 'double',
+              'first delay before reopening a failed bus (doubles up to 5 s)',
+              min=0.01, max=5.0, read_only=True),
+    ParamSpec('diagnostics_period_s', 'double', '/diagnostics publish period', min=0.05,
+              max=60.0, read_only=True),
+    ParamSpec('realtime_priority', 'int',
+              'SCHED_FIFO priority of the process (hcs_common.realtime); 0 = time-shared',
+              min=0, max=99, read_only=True),
+    EXECUTOR_PARAM,
+]
+
+# Reliable publishers match reliable and best-effort subscribers alike.
+PUB_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                     history=HistoryPolicy.KEEP_LAST)
+
+
+# A driver process runs two or more Python threads (CAN receive, executor, servo
+# watchdog); a frame that arrives while another thread holds the GIL waits up to the
+# switch interval (5 ms by default) before its thread runs. 0.5 ms bounds that wait.
+GIL_SWITCH_INTERVAL_S = 0.0005
+
+
+def tune_process_for_latency():
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+
+
+def check_bus_config(interface: str, channel: str):
+    if interface not in can.VALID_INTERFACES:
+        raise BusConfigError(
+            f"can_interface: unknown CAN interface '{interface}'; valid: "
+            f"{', '.join(sorted(can.VALID_INTERFACES))}")
+    if interface == 'udp_multicast':
+        raise BusConfigError("can_interface: 'udp_multicast' sends off this machine; not allowed")
+    if not channel:
+        raise BusConfigError(f"can_channel: CAN interface '{interface}' needs a channel")
+
+
+class CanDriverNode(Node):
+    """Subclasses pass the DBC frames they consume and implement on_frame()."""
+
+    def __init__(self, name: str, frames: tuple[str, ...], extra_params: list[ParamSpec],
+                 accept_repeat=None, **node_kwargs):
+        super().__init__(name, **node_kwargs)
+        specs = BUS_PARAMS + list(extra_params)
+        self.params = declare_parameters(self, specs)
+        self.add_on_set_parameters_callback(finite_guard(specs))
+        p = self.params
+        self.codec = CanCodec(p['dbc_file'] or None)  # DbcError is a ValueError
+        check_bus_config(p['can_interface'], p['can_channel'])
+        self.receiver = FrameReceiver(self.codec, frames, accept_repeat=accept_repeat)
+        self.handler_errors = 0
+        self._stop = threading.Event()
+        filters = self.codec.acceptance_filters(frames) if p['can_acceptance_filter'] else None
+        self.bus = SupervisedBus(p['can_interface'], p['can_channel'], p['can_bitrate'],
+                                 reconnect_backoff_s=p['reconnect_backoff_s'], can_filters=filters)
+        if not self.bus.connected:
+            self.get_logger().warning(
+                f"CAN bus {p['can_interface']}:{p['can_channel']} not open yet "
+                f'({self.bus.last_error}); retrying')
+        self._was_connected = self.bus.connected
+        self._last_rejected = 0
+        self.diagnostics = DiagnosticsPublisher(self, self._collect, p['diagnostics_period_s'])
+        self.realtime_priority = p['realtime_priority']
+        self.realtime_status = 'not applied'
+        self._rx_thread = threading.Thread(target=self._rx_loop, name=f'{name}-can-rx',
+                                           daemon=True)
+
+    def start_rx(self):
+        """Call at the end of the subclass constructor (publishers exist by then)."""
+        self._rx_thread.start()
+
+    # -- receive thread --------------------------------------------------
+    def _rx_loop(self):
+        timeout = self.params['recv_timeout_s']
+        bus, receiver, clock = self.bus, self.receiver, self.get_clock()
+        while not self._stop.is_set():
+            msg = bus.recv(timeout=timeout)
+            connected = bus.connected
+            if connected != self._was_connected:
+                self._was_connected = connected
+                self._on_connection_change(connected)
+            if msg is None:
+                continue
+            stamp = clock.now()  # receive time on the node's clock
+            t_s = time.monotonic()
+            dec = receiver.process(msg)
+            if dec is None:
+                continue
+            try:
+                self.on_frame(dec, stamp, t_s)
+            except Exception as exc:  # noqa: BLE001 - a handler bug must not stop the bus
+                if self._stop.is_set() or not self.context.ok():
+                    break  # ROS is shutting down under us (SIGINT): publishing is over
+                self.handler_errors += 1
+                if self.handler_errors <= 5:
+                    self.get_logger().error(f'frame handler failed on {dec.name}: {exc!r}')
+
+    def _on_connection_change(self, connected: bool):
+        if connected:
+            self.get_logger().info(f'CAN bus reconnected (reconnects={self.bus.reconnects})')
+        else:
+            self.get_logger().warning(f'CAN bus error: {self.bus.last_error}; reconnecting')
+        self.publish_diagnostics_now()
+
+    def publish_diagnostics_now(self):
+        """From any thread; a no-op once ROS is shutting down."""
+        if self._stop.is_set() or not self.context.ok():
+            return
+        try:
+            self.diagnostics.publish_now()
+        except Exception:  # noqa: BLE001 - context invalidated between check and publish
+            pass
+
+    def on_frame(self, dec: Decoded, stamp, t_s: float):
+        raise NotImplementedError
+
+    # -- diagnostics -----------------------------------------------------
+    def extra_diagnostics(self) -> tuple[int, str, dict]:
+        """(level, message, values) of the subclass; OK/'' by default."""
+        return OK, '', {}
+
+    def _collect(self):
+        values = {'interface': self.params['can_interface'], 'channel': self.params['can_channel'],
+                  'acceptance_filter': self.params['can_acceptance_filter'],
+                  'scheduling': self.realtime_status}
+        values.update(self.bus.counters())
+        values['last_bus_error'] = self.bus.last_error
+        values.update(self.receiver.stats())
+        values['last_reject'] = self.receiver.last_reject
+        values['handler_errors'] = self.handler_errors
+        level, message, extra = self.extra_diagnostics()
+        values.update(extra)
+        rejected = self.receiver.rejected_total
+        msgs = [message] if message else []
+        if not self.bus.connected:
+            level = ERROR
+            msgs.insert(0, 'CAN bus not connected')
+        elif rejected > self._last_rejected:
+            level = max(level, WARN)
+            msgs.append(f'{rejected - self._last_rejected} frames rejected')
+        self._last_rejected = rejected
+        return [diag_status(f'{self.get_name()}: CAN', level, '; '.join(msgs) or 'OK', values,
+                            hardware_id=f"{self.params['can_interface']}:{self.params['can_channel']}")]
+
+    def close(self):
+        # Shutting down already: a repeated SIGINT (Graph.stop_all sends two) must not
+        # turn the clean exit into a KeyboardInterrupt traceback half-way.
+        if threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        self._stop.set()
+        if self._rx_thread.is_alive():
+            self._rx_thread.join(2.0)
+        self.bus.shutdown()
+
+
+def fill_message(msg, stamp, frame_id: str, sample, fields: tuple):
+    """Stamp `msg` with the receive time and copy the named fields from a decoded sample."""
+    msg.header.stamp = stamp.to_msg()
+    msg.header.frame_id = frame_id
+    for name in fields:
+        setattr(msg, name, getattr(sample, name))
+    return msg

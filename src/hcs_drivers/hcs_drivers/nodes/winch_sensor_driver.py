@@ -1,0 +1,82 @@
+"""winch_sensor_driver: WINCH_RELVEL + WINCH_ENCODER + WINCH_PRESSURE ->
+/hcs/winch/state (WinchState), ESTOP -> /hcs/safety/estop (EStop).
+
+One WinchState per accepted WINCH_RELVEL frame (the measurement the control loop
+runs on), published from the CAN receive thread, stamped with the receive time;
+valid=false when encoder/pressure are stale or any status nibble is set.
+Every accepted ESTOP frame is published; active also when its status is non-zero,
+and an active one is accepted even with a repeated alive counter (fail-safe)."""
+from __future__ import annotations
+
+from hcs_msgs.msg import EStop, WinchState
+
+from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
+
+from hcs_drivers.winch_frames import FRAMES, EStopSample, WinchAssembler, estop_fail_safe
+from hcs_drivers.nodes.driver_base import PUB_QOS, CanDriverNode, fill_message, tune_process_for_latency
+
+WINCH_FIELDS = ('drum_speed_radps', 'rope_length_m', 'rope_speed_mps', 'relative_velocity_mps',
+                'load_pressure_pa', 'supply_pressure_pa', 'valid', 'status',
+                'deck_range_m', 'deck_range_rate_mps', 'deck_range_valid')
+
+PARAMS = [
+    ParamSpec('stale_after_frames', 'int',
+              'encoder/pressure not received for more than this many relvel frames make the sample invalid',
+              min=1, max=10000, read_only=True),
+]
+
+
+class WinchSensorDriver(CanDriverNode):
+    def __init__(self, **kw):
+        super().__init__('winch_sensor_driver', FRAMES, PARAMS, accept_repeat=estop_fail_safe,
+                         **kw)
+        self.assembler = WinchAssembler(self.params['stale_after_frames'])
+        self.pub = self.create_publisher(WinchState, '/hcs/winch/state', PUB_QOS)
+        self.estop_pub = self.create_publisher(EStop, '/hcs/safety/estop', PUB_QOS)
+        self.published = 0
+        self.estop_active_frames = 0
+        self.estop_active = False
+        self._last_invalid = 0
+        self.start_rx()
+
+    def on_frame(self, dec, stamp, t_s):
+        s = self.assembler.feed(dec, t_s)
+        if s is None:
+            return
+        if isinstance(s, EStopSample):
+            e = EStop()
+            e.header.stamp = stamp.to_msg()
+            e.header.frame_id = 'estop_panel'
+            e.active = s.active
+            e.source = s.source
+            self.estop_pub.publish(e)
+            if s.active:
+                self.estop_active_frames += 1
+                if not self.estop_active:
+                    self.get_logger().error(f'E-stop active ({s.source}, status {s.status})')
+            self.estop_active = s.active
+            return
+        m = fill_message(WinchState(), stamp, 'winch', s, WINCH_FIELDS)
+        self.pub.publish(m)
+        self.published += 1
+
+    def extra_diagnostics(self):
+        st = self.assembler.stats()
+        st.update(published=self.published, estop_active=self.estop_active,
+                  estop_active_frames=self.estop_active_frames)
+        new_invalid = st['invalid_samples'] - self._last_invalid
+        self._last_invalid = st['invalid_samples']
+        if self.estop_active:
+            return ERROR, 'E-stop active', st
+        if new_invalid:
+            return WARN, f'{new_invalid} invalid winch samples (stale parts or status bits)', st
+        return OK, '', st
+
+
+def main(args=None):
+    tune_process_for_latency()
+    return run_nodes([WinchSensorDriver], args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

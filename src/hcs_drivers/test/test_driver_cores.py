@@ -1,0 +1,178 @@
+"""ROS-free driver cores: field mapping, staleness, status bits, counters, servo
+sanitising and watchdog."""
+import math
+
+import can
+import pytest
+
+from hcs_can.codec import CanCodec
+from hcs_drivers.mru_frames import MruAssembler
+from hcs_drivers.frame_receiver import FrameReceiver
+from hcs_drivers.servo_frames import (MODE_ENUM, STATUS_OK,
+                                          ServoCommandCore)
+from hcs_drivers.winch_frames import EStopSample, WinchAssembler, estop_fail_safe
+
+CODEC = CanCodec()
+
+
+def frame(name, values, counter=0, status=0):
+    return CODEC.make_message(name, values, counter=counter, status=status)
+
+
+def test_mru_sample_maps_fields_and_goes_invalid_when_parts_stale_or_status_set():
+    rx = FrameReceiver(CODEC, ('MRU_HEAVE', 'MRU_ATTITUDE', 'MRU_RATES'))
+    asm = MruAssembler(stale_after=3)
+    assert asm.feed(rx.process(frame('MRU_HEAVE', {'MRU_Heave': 1.0})), 0.0) is None  # start-up
+    assert asm.incomplete_dropped == 1
+    asm.feed(rx.process(frame('MRU_ATTITUDE', {'MRU_Roll': 0.02, 'MRU_Pitch': -0.01})), 0.01)
+    asm.feed(rx.process(frame('MRU_RATES', {'MRU_RollRate': 0.1, 'MRU_PitchRate': -0.2})), 0.01)
+    s = asm.feed(rx.process(frame('MRU_HEAVE', {'MRU_Heave': 1.25, 'MRU_HeaveRate': -0.5,
+                                                'MRU_HeaveAccel': 0.3}, counter=1)), 0.02)
+    assert s.valid and s.status == 0 and s.stale == ()
+    assert (s.heave_m, s.heave_rate_mps, s.heave_accel_mps2) == pytest.approx((1.25, -0.5, 0.3), abs=1e-3)
+    assert (s.roll_rad, s.pitch_rad) == pytest.approx((0.02, -0.01), abs=1e-4)
+    assert (s.roll_rate_radps, s.pitch_rate_radps) == pytest.approx((0.1, -0.2), abs=1e-4)
+    # a long gap of the whole device is not staleness (the consumer's timeout judges it)
+    s = asm.feed(rx.process(frame('MRU_HEAVE', {}, counter=2)), 5.0)
+    assert s.valid
+    # parts missing for more than 3 heave frames are (3rd heave since the parts: ok, 4th: stale)
+    assert asm.feed(rx.process(frame('MRU_HEAVE', {}, counter=3)), 5.0).valid
+    s = asm.feed(rx.process(frame('MRU_HEAVE', {}, counter=4)), 5.0)
+    assert not s.valid and set(s.stale) == {'MRU_ATTITUDE', 'MRU_RATES'}
+    asm.feed(rx.process(frame('MRU_ATTITUDE', {}, counter=1, status=2)), 0.21)
+    asm.feed(rx.process(frame('MRU_RATES', {}, counter=1)), 0.21)
+    s = asm.feed(rx.process(frame('MRU_HEAVE', {}, counter=5)), 0.22)
+    assert not s.valid and s.status == 2 and s.stale == ()
+
+
+def test_winch_sample_and_estop():
+    rx = FrameReceiver(CODEC, ('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE', 'ESTOP'))
+    asm = WinchAssembler(stale_after=3)
+    assert asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=15)), 0.0) is None  # start-up
+    asm.feed(rx.process(frame('WINCH_ENCODER', {'Enc_DrumSpeed': 1.5, 'Enc_RopeLength': 42.0,
+                                                'Enc_RopeSpeed': 0.75})), 0.0)
+    asm.feed(rx.process(frame('WINCH_PRESSURE', {'Press_Load': 1.2e7, 'Press_Supply': 2.1e7})), 0.0)
+    s = asm.feed(rx.process(frame('WINCH_RELVEL', {'RelVel_Velocity': -0.3})), 0.005)
+    assert s.valid
+    assert s.relative_velocity_mps == pytest.approx(-0.3, abs=1e-4)
+    assert (s.drum_speed_radps, s.rope_length_m, s.rope_speed_mps) == pytest.approx((1.5, 42.0, 0.75), abs=1e-2)
+    assert (s.load_pressure_pa, s.supply_pressure_pa) == pytest.approx((1.2e7, 2.1e7), abs=2e4)
+    s = asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=1, status=1)), 0.01)
+    assert not s.valid and s.status == 1
+    e = asm.feed(rx.process(frame('ESTOP', {'EStop_Active': 1, 'EStop_Source': 3})), 0.01)
+    assert isinstance(e, EStopSample) and e.active and e.source == 'source_3'
+    e = asm.feed(rx.process(frame('ESTOP', {'EStop_Active': 0}, counter=1)), 0.02)
+    assert not e.active
+    e = asm.feed(rx.process(frame('ESTOP', {'EStop_Active': 0}, counter=2, status=4)), 0.03)
+    assert e.active  # a faulty E-stop chain counts as pressed
+
+
+def test_receiver_counts_every_reason_and_ignores_other_nodes_frames():
+    rx = FrameReceiver(CODEC, ('WINCH_RELVEL',))
+    good = frame('WINCH_RELVEL', {'RelVel_Velocity': 0.1}, counter=5)
+    assert rx.process(good) is not None
+    assert rx.process(good) is None                      # same counter again: frozen sender
+    assert rx.rejected['counter'] == 1
+    assert rx.process(frame('MRU_HEAVE', {})) is None    # valid, for mru_driver
+    assert rx.ignored == 1
+    bad = bytearray(frame('WINCH_RELVEL', {}, counter=6).data)
+    bad[0] ^= 0x10
+    rx.process(can.Message(arbitration_id=0x120, is_extended_id=False, data=bad))
+    rx.process(can.Message(arbitration_id=0x120, is_extended_id=False, data=bad[:5]))
+    rx.process(can.Message(arbitration_id=0x120, is_extended_id=True, data=bad))
+    rx.process(can.Message(arbitration_id=0x7FF, is_extended_id=False, data=bad))
+    rx.process(can.Message(arbitration_id=0x120, is_remote_frame=True, is_extended_id=False))
+    rx.process(can.Message(is_error_frame=True))
+    r = rx.rejected
+    assert (r['checksum'], r['dlc'], r['extended_id'], r['unknown_id'], r['remote_frame'],
+            r['error_frame']) == (1, 1, 1, 1, 1, 1)
+    assert rx.rx == rx.accepted + rx.ignored + rx.rejected_total == 9
+
+
+@pytest.mark.parametrize('spool,mode,expect', [
+    (0.5, 'COMPENSATING', (0.5, 'COMPENSATING', 1, STATUS_OK)),
+    (2.0, 'COMPENSATING', (1.0, 'COMPENSATING', 1, STATUS_OK)),
+    (-7.0, 'COMPENSATING', (-1.0, 'COMPENSATING', 1, STATUS_OK)),
+    (math.nan, 'COMPENSATING', (0.0, 'COMPENSATING', 1, STATUS_OK)),
+    (math.inf, 'COMPENSATING', (0.0, 'COMPENSATING', 1, STATUS_OK)),
+    (0.5, 'HOLD', (0.0, 'HOLD', 0, 0)),
+    (0.5, 'ARMED', (0.0, 'ARMED', 0, 0)),
+    (0.5, 'STOP', (0.0, 'STOP', 0, 0)),
+    (0.5, 'bogus', (0.0, 'FAULT', 0, STATUS_OK)),
+])
+def test_servo_command_sanitised(spool, mode, expect):
+    core = ServoCommandCore(0.05, 0.01, 0.0)
+    sig, status = core.command(spool, mode, 0.0)
+    exp_spool, exp_mode, exp_brake, exp_status = expect
+    assert sig['Servo_SpoolCommand'] == exp_spool
+    assert sig['Servo_Mode'] == MODE_ENUM[exp_mode]
+    assert sig['Servo_BrakeRelease'] == exp_brake
+    assert status == exp_status
+
+
+def test_servo_watchdog_trips_resends_and_recovers():
+    core = ServoCommandCore(timeout_s=0.05, resend_period_s=0.01, t0_s=0.0)
+    core.command(0.4, 'COMPENSATING', 0.0)
+    assert core.check(0.049) is None and not core.tripped
+    assert core.next_deadline(0.03) == pytest.approx(0.02)
+    sig, status = core.check(0.05)
+    assert core.tripped and status == STATUS_OK
+    assert sig == {'Servo_SpoolCommand': 0.0, 'Servo_Mode': MODE_ENUM['HOLD'], 'Servo_BrakeRelease': 0}
+    assert core.check(0.055) is None            # resend period not over
+    assert core.check(0.061) is not None
+    core.command(0.2, 'COMPENSATING', 0.07)
+    assert not core.tripped and core.check(0.08) is None
+    assert core.watchdog_trips == 1 and core.watchdog_frames == 2
+
+
+def test_servo_watchdog_trips_from_startup_without_commands():
+    core = ServoCommandCore(timeout_s=0.05, resend_period_s=0.01, t0_s=10.0)
+    assert core.check(10.01) is None
+    assert core.check(10.06)[0]['Servo_SpoolCommand'] == 0.0
+
+
+def test_active_estop_is_honoured_with_a_frozen_counter():
+    rx = FrameReceiver(CODEC, ('ESTOP', 'WINCH_RELVEL'), accept_repeat=estop_fail_safe)
+    assert rx.process(frame('ESTOP', {'EStop_Active': 0}, counter=3)) is not None
+    assert rx.process(frame('ESTOP', {'EStop_Active': 0}, counter=3)) is None   # frozen, inactive
+    assert rx.process(frame('ESTOP', {'EStop_Active': 1}, counter=3)) is not None  # frozen, active
+    assert rx.process(frame('WINCH_RELVEL', {}, counter=3)) is not None
+    assert rx.process(frame('WINCH_RELVEL', {}, counter=3)) is None
+    assert rx.rejected['counter'] == 2 and rx.repeats_accepted == 1
+
+
+def test_servo_core_overrides_commands_while_estop_active():
+    core = ServoCommandCore(0.05, 0.01, 0.0)
+    sig, _ = core.set_estop(True)
+    assert sig == {'Servo_SpoolCommand': 0.0, 'Servo_Mode': MODE_ENUM['STOP'], 'Servo_BrakeRelease': 0}
+    assert core.set_estop(True) is None            # only on activation
+    sig, _ = core.command(0.8, 'COMPENSATING', 0.01)
+    assert sig['Servo_SpoolCommand'] == 0.0 and sig['Servo_Mode'] == MODE_ENUM['STOP']
+    assert sig['Servo_BrakeRelease'] == 0 and core.estop_overrides == 1
+    core.set_estop(False)
+    sig, _ = core.command(0.8, 'COMPENSATING', 0.02)
+    assert sig['Servo_SpoolCommand'] == 0.8
+
+
+def test_winch_sample_carries_the_deck_range_with_its_own_validity():
+    rx = FrameReceiver(CODEC, ('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE', 'DECK_RANGE'))
+    asm = WinchAssembler(stale_after=3)
+    asm.feed(rx.process(frame('WINCH_ENCODER', {'Enc_RopeLength': 42.0})), 0.0)
+    asm.feed(rx.process(frame('WINCH_PRESSURE', {'Press_Load': 1.2e7, 'Press_Supply': 2.1e7})), 0.0)
+    s = asm.feed(rx.process(frame('WINCH_RELVEL', {'RelVel_Velocity': -0.3})), 0.005)
+    assert s.valid and not s.deck_range_valid              # no range sensor: winch still valid
+    asm.feed(rx.process(frame('DECK_RANGE', {'DeckRange_Range': 55.5, 'DeckRange_Rate': -0.25})), 0.01)
+    s = asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=1)), 0.01)
+    assert s.valid and s.deck_range_valid
+    assert (s.deck_range_m, s.deck_range_rate_mps) == pytest.approx((55.5, -0.25), abs=1e-4)
+    asm.feed(rx.process(frame('DECK_RANGE', {'DeckRange_Rate': 0.1}, counter=1, status=1)), 0.015)
+    s = asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=2)), 0.015)
+    assert s.valid and not s.deck_range_valid               # faulty range sensor
+    asm.feed(rx.process(frame('DECK_RANGE', {'DeckRange_Rate': 0.1}, counter=2)), 0.02)
+    s = asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=3)), 0.02)
+    assert s.deck_range_valid
+    for k in range(4, 9):          # range silent, encoder and pressures fresh: range stale only
+        asm.feed(rx.process(frame('WINCH_ENCODER', {'Enc_RopeLength': 42.0}, counter=k)), 0.02)
+        asm.feed(rx.process(frame('WINCH_PRESSURE', {'Press_Supply': 2.1e7}, counter=k)), 0.02)
+        s = asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=k)), 0.02)
+    assert s.valid and not s.deck_range_valid

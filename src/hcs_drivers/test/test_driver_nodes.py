@@ -1,0 +1,176 @@
+"""The driver nodes in-process on a python-can `virtual` bus (real rclpy, real
+python-can, no mocks): frames -> messages with receive stamps, counters on
+/diagnostics, servo commands -> frames; and single_process's params-file order."""
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+import uuid
+
+import can
+import pytest
+
+rclpy = pytest.importorskip('rclpy')
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from hcs_msgs.msg import ServoCommand, WinchState  # noqa: E402
+from rclpy.executors import SingleThreadedExecutor  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+
+from hcs_common import paths  # noqa: E402
+from hcs_can.codec import CanCodec  # noqa: E402
+from hcs_sim_tools.graph import allocate_domain_id  # noqa: E402
+from hcs_drivers.servo_frames import MODE_ENUM  # noqa: E402
+from hcs_controller.nodes import single_process  # noqa: E402
+from hcs_drivers.nodes.servo_driver import ServoDriver  # noqa: E402
+from hcs_drivers.nodes.winch_sensor_driver import WinchSensorDriver  # noqa: E402
+
+CODEC = CanCodec()
+
+
+def bus_params(channel, **extra):
+    # no acceptance filter: these tests count frames of every ID (filters: test_faults_drivers)
+    p = {'can_interface': 'virtual', 'can_channel': channel, 'can_bitrate': 0, 'dbc_file': '',
+         'can_acceptance_filter': False, 'realtime_priority': 0, 'executor': 'single', 'recv_timeout_s': 0.05, 'reconnect_backoff_s': 0.1, 'diagnostics_period_s': 0.1}
+    p.update(extra)
+    return [Parameter(k, value=v) for k, v in p.items()]
+
+
+@pytest.fixture
+def ros():
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    lease = allocate_domain_id()
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx, domain_id=lease.domain_id)
+    ex = SingleThreadedExecutor(context=ctx)
+    th = threading.Thread(target=ex.spin, daemon=True)
+    nodes = []
+
+    def add(node):
+        nodes.append(node)
+        ex.add_node(node)
+        return node
+    started = {'t': False}
+
+    def start():
+        if not started['t']:
+            th.start()
+            started['t'] = True
+    try:
+        yield ctx, add, start
+    finally:
+        for n in nodes:
+            if hasattr(n, 'close'):
+                n.close()
+        ex.shutdown(1.0)
+        for n in nodes:
+            n.destroy_node()
+        rclpy.shutdown(context=ctx)
+        lease.release()
+
+
+def wait(pred, timeout_s=10.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+def test_winch_driver_publishes_and_counts(ros):
+    ctx, add, start = ros
+    ch = f'nodes-{uuid.uuid4().hex}'
+    drv = add(WinchSensorDriver(context=ctx,
+                                parameter_overrides=bus_params(ch, stale_after_frames=10)))
+    probe = add(rclpy.create_node('probe', context=ctx))
+    got, diags = [], []
+    probe.create_subscription(WinchState, '/hcs/winch/state', got.append, 10)
+    probe.create_subscription(DiagnosticArray, '/diagnostics', diags.append, 10)
+    start()
+    dev = can.Bus(interface='virtual', channel=ch)
+    try:
+        assert wait(lambda: drv.count_subscribers('/hcs/winch/state') > 0)
+        time.sleep(0.3)  # discovery inside the process
+        dev.send(CODEC.make_message('WINCH_ENCODER', {'Enc_RopeLength': 12.5}))
+        dev.send(CODEC.make_message('WINCH_PRESSURE', {'Press_Supply': 2e7}))
+        t_before = drv.get_clock().now().nanoseconds
+        dev.send(CODEC.make_message('WINCH_RELVEL', {'RelVel_Velocity': 0.123}))
+        dev.send(can.Message(arbitration_id=0x120, is_extended_id=False, data=b'\x00' * 8))  # CRC
+        dev.send(can.Message(arbitration_id=0x5A5, is_extended_id=False, data=b'\x01'))      # id
+        assert wait(lambda: got)
+        m = got[-1]
+        assert m.valid and m.relative_velocity_mps == pytest.approx(0.123, abs=1e-4)
+        assert m.rope_length_m == pytest.approx(12.5, abs=0.01)
+        stamp = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+        assert stamp >= t_before
+        def counted():
+            for arr in list(diags):
+                for st in arr.status:
+                    kv = {k.key: k.value for k in st.values}
+                    if (st.name == 'winch_sensor_driver: CAN' and kv.get('rejected_checksum') == '1'
+                            and kv.get('rejected_unknown_id') == '1'):
+                        return kv
+            return None
+        assert wait(counted)
+        kv = counted()
+        assert int(kv['rx']) == int(kv['accepted']) + int(kv['ignored']) + int(kv['rejected_total'])
+        assert kv['connected'] == 'True' and int(kv['published']) >= 1
+    finally:
+        dev.shutdown()
+
+
+@pytest.fixture
+def servo_and_amp(ros):
+    """A running servo driver on its own virtual bus and the amplifier's end of it."""
+    ctx, add, start = ros
+    ch = f'nodes-{uuid.uuid4().hex}'
+    drv = add(ServoDriver(context=ctx, parameter_overrides=bus_params(
+        ch, watchdog_timeout_s=5.0, watchdog_resend_period_s=0.01, in_process_commands=False)))
+    start()
+    amp = can.Bus(interface='virtual', channel=ch)
+    try:
+        yield drv, amp
+    finally:
+        amp.shutdown()
+
+
+def test_servo_driver_sends_sanitised_frames(servo_and_amp):
+    drv, amp = servo_and_amp
+    for spool, mode, expect in ((0.25, 'COMPENSATING', 0.25), (math.nan, 'COMPENSATING', 0.0),
+                                (7.0, 'COMPENSATING', 1.0), (0.5, 'STOP', 0.0)):
+        drv.on_command(ServoCommand(spool_command=spool, mode=mode))
+        msg = amp.recv(2.0)
+        assert msg is not None
+        d = CODEC.decode_message(msg)
+        assert d.name == 'SERVO_CMD'
+        assert d.signals['Servo_SpoolCommand'] == pytest.approx(expect, abs=1e-4)
+        assert d.signals['Servo_Mode'] == MODE_ENUM[mode]
+        assert d.signals['Servo_BrakeRelease'] == (1 if mode == 'COMPENSATING' else 0)
+    assert drv.core.non_finite == 1 and drv.core.clamped == 1
+
+
+def test_servo_driver_reports_input_to_output_latency(servo_and_amp):
+    drv, amp = servo_and_amp
+    now_ns = drv.get_clock().now().nanoseconds
+    # two commands computed from measurements received 3 ms and 5 ms ago, one timer
+    # step (stamp 0: not counted) and one stamped in the future (a bad clock: rejected)
+    for stamp in (now_ns - 3_000_000, now_ns - 5_000_000, 0, now_ns + 10**9):
+        drv.on_command(ServoCommand(spool_command=0.1, mode='COMPENSATING',
+                                    measurement_stamp_ns=stamp))
+        assert amp.recv(2.0) is not None
+    st = drv.extra_diagnostics()[2]
+    assert st['input_to_output_n'] == 2 and st['input_to_output_rejected'] == 1
+    assert 3.0 <= st['input_to_output_p50_ms'] <= st['input_to_output_max_ms'] < 1000.0
+
+
+def test_single_process_loads_node_yamls_before_the_callers_files():
+    argv = single_process.with_node_yamls(['single_process', '--ros-args', '--params-file', 'X.yaml',
+                                           '-p', 'a:=1'])
+    files = [argv[i + 1] for i, a in enumerate(argv) if a == '--params-file']
+    cfg = paths.config_dir()
+    assert files == [str(cfg / f'{n}.yaml') for n in single_process.NODE_YAMLS] + ['X.yaml']
+    assert argv[-2:] == ['-p', 'a:=1']
+    argv = single_process.with_node_yamls(['single_process'])
+    assert argv[1] == '--ros-args' and argv.count('--params-file') == 4

@@ -1,0 +1,20 @@
+from setuptools import find_packages, setup
+
+package_name = 'hcs_sim_tools'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    description='Graph runner, device emulators, probes, synthetic bags, offline evaluation, scenario mode sequencer.',
+    license='Apache-2.0',
+    entry_points={'console_scripts': [
+        'mode_client=hcs_sim_tools.mode_client:main',
+    ]},
+)
