@@ -21,7 +21,8 @@ back through the (monotone) valve map, so the PID's clamp is exactly the actuato
 Passing the output *and* the rate limit to the PID as its clamp means its anti-windup
 (back calculation by default) sees every saturation the actuator command meets.
 
-Modes (the `mode` argument of step(), from the safety state machine, modes.py):
+Modes (the `mode` argument of step(), a name of hcs_common.modes, set by the safety state
+machine, modes.py):
   COMPENSATING  the law above. Entering it (from any other mode) restarts the PID with
                 its integral at the current output (0 after ARMED), primes the
                 derivative with the current measurement (no derivative kick) and starts
@@ -48,6 +49,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from hcs_common.modes import MODES, SAFE_MODE_NAMES
 
 from hcs_controller.feedforward import Feedforward, crane_tip_vz_mps
 from hcs_controller.pid import Pid
@@ -55,8 +57,6 @@ from hcs_controller.settings import merge_law_settings, settings_from_yaml  # no
 from hcs_controller.setpoint import SetpointRamp
 from hcs_controller.valve_gain import ValveGain
 
-MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP')
-SAFE_MODES = ('HOLD', 'FAULT', 'STOP')
 # kd schedule: scale = clip(L / L_ref, 0.25, 4) (0-d operands: numpy is faster with them)
 _KD_SCALE_MIN, _KD_SCALE_MAX = np.asarray(0.25), np.asarray(4.0)
 
@@ -191,7 +191,7 @@ class HeaveControlLaw:
         y = self._vec(sensors['relative_velocity_mps'])
         self.measurement = y.copy()
 
-        if mode in SAFE_MODES:
+        if mode in SAFE_MODE_NAMES:
             self.compensating = False
             self.pid.reset()
             self.ramp.reset(0.0)

@@ -1,10 +1,10 @@
 """The controller's safety state machine (ROS-free).
 
-Modes (CONTRACTS.md, DBC enum order): IDLE, ARMED, COMPENSATING, HOLD, FAULT, STOP.
-HOLD, FAULT and STOP mean spool 0 and brake engaged.
+Modes and fault bits are those of hcs_common.modes: IDLE, ARMED, COMPENSATING, HOLD,
+FAULT, STOP. HOLD, FAULT and STOP mean spool 0 and brake engaged.
 
 Automatic transitions, evaluated every control period from the active conditions
-(bit flags, the FAULT_* constants of hcs_msgs/ControllerStatus):
+(the FAULT_* bits of hcs_common.modes):
   E-stop active                        any mode        -> STOP   (latched)
   a fault condition (FAULT_FLAGS)      ARMED, COMPENSATING, HOLD -> FAULT (latched)
   an input timeout (TIMEOUT_FLAGS)     ARMED, COMPENSATING -> HOLD (stays until re-armed)
@@ -28,49 +28,11 @@ Requested transitions (SetMode service):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import IntEnum
 
+from hcs_common.modes import (FAULT_ESTOP, FAULT_FLAGS, SAFE_MODES, TIMEOUT_FLAGS, Mode,
+                              flag_names)
 
-class Mode(IntEnum):
-    IDLE = 0
-    ARMED = 1
-    COMPENSATING = 2
-    HOLD = 3
-    FAULT = 4
-    STOP = 5
-
-
-# bit flags, identical to hcs_msgs/msg/ControllerStatus FAULT_* constants
-FAULT_MRU_TIMEOUT = 1
-FAULT_SENSOR_TIMEOUT = 2
-FAULT_NON_FINITE = 4
-FAULT_INVALID_STATUS = 8
-FAULT_ROPE_LENGTH = 16
-FAULT_ROPE_SPEED = 32
-FAULT_OVER_PRESSURE = 64
-FAULT_ESTOP = 128
-FAULT_BAD_SETPOINT = 256
-
-FLAG_NAMES = {
-    FAULT_MRU_TIMEOUT: 'MRU_TIMEOUT',
-    FAULT_SENSOR_TIMEOUT: 'SENSOR_TIMEOUT',
-    FAULT_NON_FINITE: 'NON_FINITE',
-    FAULT_INVALID_STATUS: 'INVALID_STATUS',
-    FAULT_ROPE_LENGTH: 'ROPE_LENGTH',
-    FAULT_ROPE_SPEED: 'ROPE_SPEED',
-    FAULT_OVER_PRESSURE: 'OVER_PRESSURE',
-    FAULT_ESTOP: 'ESTOP',
-    FAULT_BAD_SETPOINT: 'BAD_SETPOINT',
-}
-TIMEOUT_FLAGS = FAULT_MRU_TIMEOUT | FAULT_SENSOR_TIMEOUT
-FAULT_FLAGS = (FAULT_NON_FINITE | FAULT_INVALID_STATUS | FAULT_ROPE_LENGTH | FAULT_ROPE_SPEED
-               | FAULT_OVER_PRESSURE | FAULT_BAD_SETPOINT)
-SAFE_MODES = (Mode.HOLD, Mode.FAULT, Mode.STOP)
 REQUESTS = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'STOP', 'RESET')
-
-
-def flag_names(flags: int) -> list[str]:
-    return [name for bit, name in FLAG_NAMES.items() if flags & bit]
 
 
 @dataclass

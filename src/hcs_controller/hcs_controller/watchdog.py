@@ -16,9 +16,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from hcs_controller.modes import (FAULT_ESTOP, FAULT_INVALID_STATUS, FAULT_MRU_TIMEOUT, FAULT_NON_FINITE,
-                    FAULT_OVER_PRESSURE, FAULT_ROPE_LENGTH, FAULT_ROPE_SPEED,
-                    FAULT_SENSOR_TIMEOUT)
+from hcs_common.modes import (FAULT_ESTOP, FAULT_INVALID_STATUS, FAULT_MRU_TIMEOUT, FAULT_NON_FINITE,
+                              FAULT_OVER_PRESSURE, FAULT_ROPE_LENGTH, FAULT_ROPE_SPEED,
+                              FAULT_SENSOR_TIMEOUT)
 
 MRU_FIELDS = ('heave_m', 'heave_rate_mps', 'heave_accel_mps2', 'roll_rad', 'pitch_rad',
               'roll_rate_radps', 'pitch_rate_radps')

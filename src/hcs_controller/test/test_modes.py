@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from hcs_controller import modes as m
+from hcs_common import modes as m
 from hcs_controller.modes import Mode, ModeMachine
 from hcs_controller.watchdog import InputWatchdog, Limits, SafetyMonitor, check_mru, check_winch
 

@@ -22,8 +22,7 @@ from __future__ import annotations
 
 import math
 
-MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP')
-MODE_ENUM = {m: i for i, m in enumerate(MODES)}
+from hcs_common.modes import MODE_ENUM, MODES
 
 STATUS_OK = 0  # Servo_Cmd_Status of every frame sent
 

@@ -29,9 +29,7 @@ import math
 import numpy as np
 
 from hcs_can.codec import AliveCounter, CounterMonitor, FrameError
-
-MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'FAULT', 'STOP')
-SAFE_MODES = ('HOLD', 'FAULT', 'STOP')
+from hcs_common.modes import MODES, SAFE_MODE_NAMES
 
 
 class _Periodic:
@@ -228,7 +226,7 @@ class ServoAmplifier(_Periodic):
     def outputs(self, t_s: float):
         """(spool command for the plant, brake engaged) at t_s (watchdog applied)."""
         self.watchdog_tripped = self.last_valid_s is None or t_s - self.last_valid_s > self.timeout_s
-        if self.watchdog_tripped or self.mode in SAFE_MODES:
+        if self.watchdog_tripped or self.mode in SAFE_MODE_NAMES:
             return 0.0, True
         return self.command, not self.brake_release
 

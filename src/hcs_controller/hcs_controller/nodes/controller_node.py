@@ -47,6 +47,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from hcs_common.modes import Mode, flag_names
 from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, ParamSpec,
                                     declare_parameters, diag_status, run_nodes)
 from hcs_msgs.msg import ControllerStatus, EStop, MruMotion, ServoCommand, WinchState
@@ -54,7 +55,7 @@ from hcs_msgs.srv import SetMode
 
 from hcs_controller import settings as S
 from hcs_controller.law import HeaveControlLaw
-from hcs_controller.modes import Mode, ModeMachine, flag_names
+from hcs_controller.modes import ModeMachine
 from hcs_controller.pid import Pid
 from hcs_controller.watchdog import Limits, SafetyMonitor
 

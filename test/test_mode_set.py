@@ -1,0 +1,51 @@
+"""The mode set and the fault bits have one definition, hcs_common.modes; the DBC's
+Servo_Mode value table, the ControllerStatus FAULT_* constants and the messages' mode
+comments must say the same (ROS-free: message classes import without rclpy)."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from hcs_can.codec import CanCodec
+from hcs_common import modes
+from hcs_msgs.msg import ControllerStatus
+
+MSG_DIR = Path(__file__).resolve().parents[1] / 'src' / 'hcs_msgs' / 'msg'
+
+
+def test_servo_mode_value_table_of_the_dbc_is_the_mode_set():
+    sig = CanCodec().db.get_message_by_name('SERVO_CMD').get_signal_by_name('Servo_Mode')
+    table = {int(k): str(v) for k, v in (sig.choices or {}).items()}
+    assert table == {int(m): m.name for m in modes.Mode}, \
+        f'config/hcs.dbc VAL_ 512 Servo_Mode {table} differs from hcs_common.modes.Mode'
+    assert (sig.minimum, sig.maximum) == (0, max(modes.Mode)), \
+        f'config/hcs.dbc Servo_Mode range [{sig.minimum}|{sig.maximum}] differs from the mode set'
+    comment = ', '.join(f'{int(m)} {m.name}' for m in modes.Mode)
+    assert sig.comment == comment, f'config/hcs.dbc CM_ SG_ 512 Servo_Mode: {sig.comment!r}'
+
+
+def test_controller_status_fault_constants_are_the_fault_bits():
+    msg = {n: getattr(ControllerStatus, n) for n in dir(ControllerStatus) if n.startswith('FAULT_')}
+    mine = {'FAULT_' + name: bit for bit, name in modes.FLAG_NAMES.items()}
+    assert msg == mine, 'ControllerStatus.msg FAULT_* constants differ from hcs_common.modes'
+    for name, bit in mine.items():
+        assert getattr(modes, name) == bit
+    bits = sorted(modes.FLAG_NAMES)
+    assert bits == [1 << i for i in range(len(bits))], 'fault flags are distinct single bits'
+    assert modes.TIMEOUT_FLAGS & modes.FAULT_FLAGS == 0
+    assert modes.FAULT_ESTOP & (modes.TIMEOUT_FLAGS | modes.FAULT_FLAGS) == 0
+    assert modes.TIMEOUT_FLAGS | modes.FAULT_FLAGS | modes.FAULT_ESTOP == sum(bits)
+
+
+def test_flag_names_in_bit_order():
+    assert modes.flag_names(modes.FAULT_ESTOP | modes.FAULT_MRU_TIMEOUT) == ['MRU_TIMEOUT', 'ESTOP']
+    assert modes.flag_names(0) == []
+
+
+def test_message_mode_comments_list_the_mode_set():
+    for name in ('ControllerStatus.msg', 'ServoCommand.msg'):
+        text = (MSG_DIR / name).read_text()
+        lines = text.splitlines()
+        i = next(k for k, line in enumerate(lines) if re.match(r'string\s+mode\b', line))
+        names = re.findall(r'[A-Z]{2,}', lines[i - 1])
+        assert tuple(names) == modes.MODES, f'{name}: comment above `string mode`: {lines[i - 1]!r}'
