@@ -1,4 +1,9 @@
-"""Start the hcs graph as real processes (tests, benchmarks). No rclpy import.
+"""Start the hcs graph as real processes (demo, tests, benchmarks). No rclpy import
+(readiness, which needs it, is imported when waited for).
+
+`start_graph(spec, log_dir)` starts a `graph_spec.GraphSpec`: the CAN server when a
+node needs the bus, the nodes in spec order, waits for their readiness signals
+(hcs_sim_tools.readiness), then starts the `after_ready` nodes.
 
 Every process gets `ros_env()`: ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (nothing
 leaves this machine), a ROS_DOMAIN_ID held by a lock file for the owner's lifetime
@@ -19,6 +24,7 @@ from pathlib import Path
 
 from hcs_common import paths
 from hcs_sim_tools import dds_shm
+from hcs_sim_tools.graph_spec import GraphSpec, NodeSpec
 
 DOMAIN_RANGE = range(10, 100)
 
@@ -198,6 +204,10 @@ class Graph:
         self.env = ros_env(self.domain.domain_id)
         self.can: CanServer | None = None
         self.procs: dict[str, ManagedProcess] = {}
+        self.spec: GraphSpec | None = None
+        self.stop_last: set[str] = set()      # stopped after the others (the recorder)
+        self.may_exit: set[str] = set()       # exit 0 when done (not a failure)
+        self._pending: list[NodeSpec] = []    # after_ready nodes not started yet
 
     @property
     def can_params(self) -> dict:
@@ -217,14 +227,16 @@ class Graph:
     def start(self, package: str, exe: str, params_file: str | None = None,
               params: dict | None = None, name: str | None = None,
               extra_args: list[str] | None = None, can: bool = False,
-              prefix: list[str] | None = None) -> ManagedProcess:
-        """prefix: a command the node runs under (e.g. capsh dropping a capability)."""
+              prefix: list[str] | None = None,
+              more_params_files: list[str] | None = None) -> ManagedProcess:
+        """prefix: a command the node runs under (e.g. capsh dropping a capability).
+        more_params_files: loaded after params_file, in order (later files override)."""
         name = name or exe
         argv = list(prefix or []) + [str(self.executable(package, exe))]
         argv += list(extra_args or [])
         ros_args = []
-        if params_file:
-            ros_args += ['--params-file', str(paths.config_dir() / params_file)]
+        for f in ([params_file] if params_file else []) + list(more_params_files or []):
+            ros_args += ['--params-file', str(paths.config_dir() / f)]
         merged = dict(self.can_params if (can and self.can) else {})
         merged.update(params or {})
         for key, value in merged.items():
@@ -234,6 +246,53 @@ class Graph:
         proc = ManagedProcess(name, argv, self.env, self.log_dir / f'{name}.log')
         self.procs[name] = proc
         return proc
+
+    def start_node(self, node: NodeSpec) -> ManagedProcess:
+        """One node of a spec: its params files in order, then its parameters."""
+        files = list(node.params_files)
+        proc = self.start(node.package, node.executable, files[0] if files else None,
+                          node.all_params(), name=node.name, extra_args=list(node.args),
+                          can=node.can, prefix=list(node.prefix), more_params_files=files[1:])
+        if node.stop_last:
+            self.stop_last.add(node.name)
+        if node.may_exit:
+            self.may_exit.add(node.name)
+        return proc
+
+    def start_spec(self, spec: GraphSpec):
+        """The CAN server (if a node needs it) and every node not marked after_ready."""
+        self.spec = spec
+        if spec.needs_can and self.can is None:
+            self.start_can(rt_priority=spec.can_rt_priority)
+        self._pending = [n for n in spec.nodes if n.after_ready]
+        for node in spec.nodes:
+            if not node.after_ready:
+                self.start_node(node)
+
+    def wait_ready(self, timeout_s: float = 120.0) -> float:
+        """Wait for every readiness signal of the spec, then start the after_ready
+        nodes; seconds waited. Raises NodeDied (a node exited: names it and its log) or
+        TimeoutError (names the nodes whose signal never came and their logs)."""
+        from hcs_sim_tools.readiness import wait_for_signals  # rclpy
+        t0 = time.monotonic()
+        wait_for_signals(self, self.spec.ready_signals() if self.spec else [], timeout_s)
+        self.start_pending()
+        return time.monotonic() - t0
+
+    def start_pending(self):
+        """Start the after_ready nodes not started yet."""
+        pending, self._pending = self._pending, []
+        for node in pending:
+            self.start_node(node)
+
+    def failed(self) -> list[tuple[str, int]]:
+        """(name, exit code) of every node that exited, but for a may_exit node's exit 0."""
+        out = []
+        for name, p in self.procs.items():
+            rc = p.proc.poll()
+            if rc is not None and not (name in self.may_exit and rc == 0):
+                out.append((name, rc))
+        return out
 
     def start_python(self, name: str, args: list[str], env_extra: dict | None = None) -> ManagedProcess:
         env = {**self.env, **(env_extra or {})}
@@ -245,11 +304,17 @@ class Graph:
         return [n for n, p in self.procs.items() if not p.alive()]
 
     def stop_all(self, timeout_s: float = 10.0) -> dict:
+        """SIGINT to every node, then SIGTERM/SIGKILL to those still running after
+        timeout_s; the stop_last nodes (the recorder) only after all the others have
+        exited, so they see the final messages; the CAN server last. Exit codes by name."""
         codes = {}
-        for name, proc in reversed(list(self.procs.items())):
-            proc.signal(signal.SIGINT)
-        for name, proc in reversed(list(self.procs.items())):
-            codes[name] = proc.stop(timeout_s, interrupted=True)
+        procs = list(reversed(list(self.procs.items())))
+        for group in ([(n, p) for n, p in procs if n not in self.stop_last],
+                      [(n, p) for n, p in procs if n in self.stop_last]):
+            for name, proc in group:
+                proc.signal(signal.SIGINT)
+            for name, proc in group:
+                codes[name] = proc.stop(timeout_s, interrupted=True)
         if self.can is not None:
             codes['can_remote'] = self.can.stop(3.0)  # the host 127.0.0.1 server
             self.can = None
@@ -261,6 +326,28 @@ class Graph:
     def __exit__(self, *exc):
         self.stop_all()
         self.domain.release()
+
+
+def start_graph(spec: GraphSpec, log_dir: Path, *, domain: DomainLease | None = None,
+                wait: bool = True, timeout_s: float = 120.0) -> Graph:
+    """A Graph running `spec`: CAN server, nodes in order, and (wait=True) every
+    readiness signal seen and the after_ready nodes started. With wait=False the
+    caller calls graph.wait_ready() itself (e.g. after starting emulated devices the
+    drivers' signals depend on). On a failure the graph is stopped and the error raised."""
+    g = Graph(log_dir, domain)
+    try:
+        g.start_spec(spec)
+        if wait:
+            g.wait_ready(timeout_s)
+    except BaseException:
+        g.stop_all()
+        g.domain.release()
+        raise
+    return g
+
+
+class NodeDied(RuntimeError):
+    """A node of the graph exited while it was being started or waited for."""
 
 
 def _param_text(value) -> str:

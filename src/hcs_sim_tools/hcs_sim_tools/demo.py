@@ -1,0 +1,205 @@
+"""The demo runner behind scripts/demo.sh: the whole hcs graph (graph_spec.hcs_graph)
+against the simulated plant, recorded, then the report.
+
+  python -m hcs_sim_tools.demo [--scenario NAME] [--duration S] [--out DIR | --runs DIR]
+                               [--no-tuner] [--no-compensation]
+
+Output: a new folder per run, RUNS/<UTC time>/ (RUNS defaults to runs/ of the
+repository) with RUNS/latest linking to it, or --out DIR, which must not hold a
+run already. It gets run.mcap, summary.json, report.png and logs/<node>.log. An
+earlier run is never deleted or overwritten.
+
+The duration counts from when every node's readiness signal was seen (the plant's
+truth, the drivers' messages, the controller's status, ...); mode_client follows
+the scenario's timeline from then. A node that dies is named with its log and the
+exit code is 1; an unknown scenario or an occupied --out folder exits 2.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from hcs_sim_tools.graph import DomainLease, Graph, NodeDied, install_prefix, repo_root
+from hcs_sim_tools.graph_spec import hcs_graph
+
+PREFIX = 'demo:'
+
+
+def say(*parts, err: bool = False):
+    print(PREFIX, *parts, file=sys.stderr if err else sys.stdout, flush=True)
+
+
+def scenario_setpoint(name: str) -> tuple[float, float]:
+    """The scenario's set speed and ramp (the operator's plan, validated); exits 2
+    with the valid names when it does not exist or does not validate."""
+    from hcs_common.config import ConfigError
+    from hcs_plant_sim.scenario import load_scenario
+    try:
+        s = load_scenario(name)
+    except (ConfigError, FileNotFoundError) as exc:
+        say(exc, err=True)
+        raise SystemExit(2) from None
+    return float(s.setpoint_mps), float(s.setpoint_ramp_mps2)
+
+
+def held_run(folder: Path) -> list[Path]:
+    return sorted(folder.glob('run*.mcap'))
+
+
+def new_run_folder(runs: Path) -> Path:
+    """RUNS/<UTC time>/ (a suffix when that second is taken), RUNS/latest -> it."""
+    runs.mkdir(parents=True, exist_ok=True)
+    stamp = time.strftime('%Y%m%dT%H%M%SZ', time.gmtime())
+    for k in range(100):
+        out = runs / (stamp if k == 0 else f'{stamp}-{k}')
+        try:
+            out.mkdir()
+            break
+        except FileExistsError:
+            continue
+    else:
+        raise RuntimeError(f'no free run folder for {stamp} in {runs}')
+    latest = runs / 'latest'
+    if latest.is_dir() and not latest.is_symlink():
+        # a run written where the link now goes: kept, under its own time
+        moved = runs / time.strftime('%Y%m%dT%H%M%SZ-earlier', time.gmtime(latest.stat().st_mtime))
+        latest.rename(moved)
+        say(f'{latest} was the folder of an earlier run: kept as {moved}')
+    tmp = runs / f'.latest-{os.getpid()}'
+    tmp.unlink(missing_ok=True)
+    tmp.symlink_to(out.name)
+    os.replace(tmp, latest)
+    return out
+
+
+def out_folder(args) -> Path:
+    if args.out is None:
+        return new_run_folder(Path(args.runs))
+    out = Path(args.out)
+    held = held_run(out) if out.is_dir() else []
+    if held:
+        say(f'--out {out} already holds a run ({held[0].name}); the demo never overwrites a '
+            f'recording: choose an empty folder, or leave --out out for a new {args.runs}/<UTC time>/',
+            err=True)
+        raise SystemExit(2)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def env_domain() -> DomainLease | None:
+    """The domain scripts/env.sh gave this shell (it holds the lock), if any."""
+    did = os.environ.get('ROS_DOMAIN_ID', '')
+    return DomainLease(int(did), -1) if did.isdigit() else None
+
+
+def parse(argv):
+    ap = argparse.ArgumentParser(prog='demo.sh', description=__doc__.split('\n\n')[0])
+    ap.add_argument('--scenario', default='paper_case1')
+    ap.add_argument('--duration', type=float, default=60.0, help='seconds, from when the graph is up')
+    where = ap.add_mutually_exclusive_group()
+    where.add_argument('--out', default=None, help='output folder (must not hold a run)')
+    where.add_argument('--runs', default=str(repo_root() / 'runs'),
+                       help='parent of the per-run folders (default: runs/)')
+    ap.add_argument('--no-tuner', dest='tuner', action='store_false')
+    ap.add_argument('--no-compensation', dest='compensation', action='store_false')
+    a = ap.parse_args(argv)
+    if not a.duration >= 0:
+        ap.error(f'--duration must be a number of seconds, got {a.duration}')
+    return a
+
+
+class Interrupted(Exception):
+    pass
+
+
+def _interrupt(signum, _frame):
+    raise Interrupted(signal.Signals(signum).name)
+
+
+def report_died(graph: Graph, known: dict) -> None:
+    for name, rc in graph.failed():
+        if name not in known:
+            known[name] = rc
+            say(f"node '{name}' exited (code {rc}) during the run; log: {graph.procs[name].log_path}",
+                err=True)
+
+
+def run(args) -> int:
+    setpoint = scenario_setpoint(args.scenario)
+    out = out_folder(args).resolve()
+    logs = out / 'logs'
+    spec = hcs_graph('separate', tuner=args.tuner, compensation=args.compensation,
+                     scenario=args.scenario, setpoint=setpoint, recording=str(out / 'run.mcap'))
+    say(f'scenario={args.scenario} duration={args.duration:g}s out={out} tuner={int(args.tuner)} '
+        f'compensation={int(args.compensation)}')
+    graph = Graph(logs, env_domain())
+    died: dict = {}
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        t0 = time.monotonic()
+        graph.start_spec(spec)
+        say(f'ROS_DOMAIN_ID={graph.domain.domain_id}, discovery {graph.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]}, '
+            f'CAN {graph.can.url}; nodes: {" ".join(spec.start_order())}')
+        try:
+            graph.wait_ready(120.0)
+            say(f'graph up after {time.monotonic() - t0:.1f} s')
+        except TimeoutError as exc:
+            say(exc, err=True)
+            graph.start_pending()
+        except NodeDied:
+            pass   # named below, with the others that died
+        end = time.monotonic() + args.duration
+        while time.monotonic() < end:
+            report_died(graph, died)
+            time.sleep(min(1.0, max(0.0, end - time.monotonic())))
+        report_died(graph, died)
+        say(f'{args.duration:g}s done, stopping the graph')
+    except Interrupted:
+        print(flush=True)
+        say('interrupted, stopping the graph', err=True)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        graph.stop_all()
+        graph.domain.release()
+        return 130
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    graph.stop_all()   # the recorder last, then the CAN server
+    graph.domain.release()
+
+    report_rc = 0
+    if held_run(out):
+        report = install_prefix() / 'lib' / 'hcs_bag' / 'report'
+        with open(logs / 'report.log', 'w') as log:
+            report_rc = subprocess.run([str(report), str(out / 'run.mcap'), '--out', str(out), '--print'],
+                                       stdout=log, stderr=subprocess.STDOUT, env=graph.env).returncode
+        sys.stdout.write((logs / 'report.log').read_text(errors='replace'))
+    else:
+        say(f'no MCAP was written (recorder log: {logs / "recorder.log"})', err=True)
+        report_rc = 1
+    names = [p.name for p in held_run(out)] + [n for n in ('summary.json', 'report.png')
+                                               if (out / n).exists()]
+    say(f'outputs in {out}: {" ".join(names)}')
+    for name, rc in died.items():
+        say(f"FAILED: node '{name}' died during the run (exit {rc}); log: {graph.procs[name].log_path}",
+            err=True)
+    if died:
+        return 1
+    if report_rc != 0:
+        say(f'FAILED: report exited {report_rc} (log: {logs / "report.log"})', err=True)
+        return 1
+    return 0
+
+
+def main(argv=None) -> int:
+    return run(parse(argv))
+
+
+if __name__ == '__main__':
+    sys.exit(main())
