@@ -2,9 +2,11 @@
 
     python -m hcs_can.sim.server [--rt-priority N] -H 127.0.0.1 -p PORT -c NAME
 
-All other arguments go to python-can-remote unchanged (always give -H 127.0.0.1: the
-bus must not be reachable from off this machine; without -H it adds it, any other host
-is refused with exit 2). From config/can_server.yaml (see the reasons there): the bus
+All other arguments go to python-can-remote unchanged. The bus must not be reachable
+from off this machine: -H 127.0.0.1 is put in front, and the host python-can-remote's
+own parser reads from the whole command line must be a loopback address, else exit 2
+(hcs_can.sim.server_guard, which also makes the server serve no files over HTTP and
+refuse client-scheduled periodic sends). From config/can_server.yaml (see the reasons there): the bus
 each client gets inside the server (`bus_interface`, default `filtered_virtual`:
 hcs_can.sim.filtered_virtual; -i on the command line overrides), whether frames are
 written to the receivers by the sender's thread (`direct_delivery`:
@@ -15,10 +17,11 @@ reads.
 """
 from __future__ import annotations
 
+import argparse
 import sys
 
 from hcs_common import paths
-from hcs_can.sim import direct_delivery as can_direct_delivery
+from hcs_can.sim import direct_delivery as can_direct_delivery, server_guard
 from hcs_common.config import ConfigError, load_yaml
 from hcs_common.realtime import apply_to_process, check_priority, freeze_heap
 
@@ -49,45 +52,49 @@ def configured() -> dict:
             'bus_interface': doc['bus_interface'], 'direct_delivery': doc['direct_delivery']}
 
 
+def own_args(args: list[str]) -> tuple[int | None, list[str]]:
+    """(--rt-priority N or None, the arguments left for python-can-remote)."""
+    parser = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    parser.add_argument('--rt-priority', type=int, default=None)
+    ns, rest = parser.parse_known_args(args)
+    return ns.rt_priority, rest
+
+
 def loopback_args(args: list[str]) -> list[str]:
-    """The server's arguments with its host on loopback: -H 127.0.0.1 added when absent
-    (python-can-remote's own default is 0.0.0.0); any other host is a ValueError."""
+    """The server's arguments with its host on loopback: -H 127.0.0.1 put in front when
+    python-can-remote's parser finds no host option (its own default is 0.0.0.0); a host
+    it would read that is not loopback is a ValueError (server_guard.HostRefused)."""
     args = list(args)
-    for flag in ('-H', '--host'):
-        if flag in args:
-            i = args.index(flag)
-            host = args[i + 1] if i + 1 < len(args) else ''
-            if host != '127.0.0.1':
-                raise ValueError(f'host {host!r}: the simulation CAN server binds 127.0.0.1 only')
-            return args
-    return ['-H', '127.0.0.1'] + args
+    if server_guard.parse_remote_args(args).host is None:
+        args = ['-H', '127.0.0.1'] + args
+    return args
 
 
 def main(argv=None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     try:
+        rt_priority, args = own_args(args)
         args = loopback_args(args)
+        parsed = server_guard.parse_remote_args(args)
         cfg = configured()
-        priority = cfg['realtime_priority']
-        if '-i' not in args and '--interface' not in args:
-            args += ['-i', cfg['bus_interface']]
-        interface = args[args.index('-i' if '-i' in args else '--interface') + 1]
-        if '--rt-priority' in args:
-            i = args.index('--rt-priority')
-            priority = check_priority(int(args[i + 1]))
-            del args[i:i + 2]
-    except (ValueError, IndexError, ConfigError) as exc:
+        priority = cfg['realtime_priority'] if rt_priority is None else check_priority(rt_priority)
+        interface = parsed.interface
+        if interface is None:
+            interface = cfg['bus_interface']
+            args += ['-i', interface]
+    except (ValueError, ConfigError) as exc:
         print(f'[hcs] can_server: configuration error: {exc}', file=sys.stderr, flush=True)
         return 2
     sys.setswitchinterval(cfg['gil_switch_interval_s'])
-    from can_remote.__main__ import main as remote_main  # args carry -H 127.0.0.1 (callers)
+    from can_remote.__main__ import main as remote_main  # binds parsed.host: loopback (checked)
+    server_guard.install()   # loopback bind checked again, no files served, no periodic sends
     # direct delivery needs the bus's `deliver` hook: filtered_virtual only
     direct = cfg['direct_delivery'] and interface == 'filtered_virtual' and can_direct_delivery.install()
-    print(f"[hcs] can_server: {interface} bus per client, {'direct' if direct else 'queued'} delivery",
-          file=sys.stderr, flush=True)
+    print(f"[hcs] can_server: {interface} bus per client, {'direct' if direct else 'queued'} delivery, "
+          f"host {parsed.host}", file=sys.stderr, flush=True)
     freeze_heap()  # a full collection of the start-up heap would hold every frame ~10 ms
     print(f'[hcs] can_server: scheduling {apply_to_process(priority)}', file=sys.stderr, flush=True)
-    sys.argv = ['can_remote'] + args  # the server binds what -H says: 127.0.0.1 here
+    sys.argv = ['can_remote'] + args  # the arguments parsed above: a loopback host
     remote_main()
     return 0
 
