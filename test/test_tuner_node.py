@@ -157,7 +157,7 @@ def test_reports_waiting_then_absent_controller_then_rejected_then_applied(graph
     # before the whole 15 s arrived: the estimate is then a few % off (1.37 seen on a
     # fresh clone); the estimator's precision on full windows: src/hcs_ga_tuner/test/test_sea_state.py
     assert r.sea_dominant_freq_radps == pytest.approx(1.4, rel=0.05)
-    assert r.population_size == 10 and r.evaluations > 10 and math.isfinite(r.best_fitness)
+    assert r.population_size == 10 and r.evaluations > 10 and math.isfinite(r.best_objective)
     wait_for(lambda: any('unavailable' in x.reason for x in reports), TIMEOUT, what='absent controller report')
     assert tuner.pushes_failed >= 1 and tuner.backoff.failures >= 1
     # back-off: after the first failures the delays grow to the cap

@@ -51,8 +51,8 @@ STATUS_FIELDS = ('setpoint_mps', 'measurement_mps', 'error_mps', 'output', 'p_te
 SERVO_FIELDS = ('spool_command',)
 MRU_FIELDS = ('heave_m', 'heave_rate_mps', 'roll_rad', 'pitch_rad')
 WINCH_FIELDS = ('relative_velocity_mps', 'rope_length_m', 'rope_speed_mps', 'load_pressure_pa')
-TUNER_FIELDS = ('generation', 'evaluations', 'best_fitness', 'best_kp', 'best_ki', 'best_kd',
-                'mean_fitness', 'applied', 'active_kp', 'active_ki', 'active_kd',
+TUNER_FIELDS = ('generation', 'evaluations', 'best_objective', 'best_kp', 'best_ki', 'best_kd',
+                'mean_objective', 'applied', 'active_kp', 'active_ki', 'active_kd',
                 'sea_dominant_freq_radps', 'sea_amplitude_m')
 FIELDS = {TRUTH: TRUTH_FIELDS, STATUS: STATUS_FIELDS, SERVO: SERVO_FIELDS, MRU: MRU_FIELDS,
           WINCH: WINCH_FIELDS, TUNER: TUNER_FIELDS}
@@ -315,13 +315,13 @@ def _tuner_in(run: RunData, t0, t1) -> dict:
     m = (tu['t'] >= t0) & (tu['t'] < t1)
     applied = [{'t_s': float(tu['t'][i]), 'generation': int(tu['generation'][i]),
                 'kp': _num(tu['active_kp'][i]), 'ki': _num(tu['active_ki'][i]), 'kd': _num(tu['active_kd'][i]),
-                'best_fitness': _num(tu['best_fitness'][i])}
+                'best_objective': _num(tu['best_objective'][i])}
                for i in np.nonzero(m & (tu['applied'] > 0.5))[0]]
     gens = np.unique(tu['generation'][m])
     return {'reports': int(m.sum()), 'generations': int(len(gens)),
             'last_generation': int(gens.max()) if len(gens) else None,
-            'best_fitness': _num(np.nanmin(tu['best_fitness'][m]))
-            if np.isfinite(tu['best_fitness'][m]).any() else None,
+            'best_objective': _num(np.nanmin(tu['best_objective'][m]))
+            if np.isfinite(tu['best_objective'][m]).any() else None,
             'applied': applied}
 
 

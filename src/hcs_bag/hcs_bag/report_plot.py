@@ -139,8 +139,8 @@ def plot(run: RunData, summary: dict, path: str) -> None:
         if app.any():
             a.plot(tu['t'][app], tu['active_kp'][app], 'v', color='k', ms=6, label='tuner applied gains')
         a2 = a.twinx()
-        a2.plot(tu['t'], tu['best_fitness'], '.', color='tab:gray', ms=3, label='GA best fitness')
-        a2.set_ylabel('fitness', color='tab:gray')
+        a2.plot(tu['t'], tu['best_objective'], '.', color='tab:gray', ms=3, label='GA best objective J')
+        a2.set_ylabel('objective J', color='tab:gray')
         _legend(a2, loc='lower right', fontsize=8)
     a.set_ylabel('gain')
     a.set_xlabel('time since first sample [s]')

@@ -387,18 +387,18 @@ class TunerNode(Node):
         if rep is not None:
             m.generation = int(rep.generation)
             m.evaluations = int(rep.evaluations)
-            m.best_fitness = float(rep.best_objective)
+            m.best_objective = float(rep.best_objective)
             m.best_kp, m.best_ki, m.best_kd = (float(v) for v in rep.best_gains)
-            m.mean_fitness, m.std_fitness = float(rep.mean_objective), float(rep.std_objective)
-            m.worst_fitness = float(rep.worst_objective)
+            m.mean_objective, m.std_objective = float(rep.mean_objective), float(rep.std_objective)
+            m.worst_objective = float(rep.worst_objective)
             m.population_size = int(rep.population_size)
-            m.active_fitness = float(rep.active_objective)
+            m.active_objective = float(rep.active_objective)
         else:
             last = self.last_report
             m.generation = last.generation if last else 0
             m.evaluations = int(self.tuner.total_evaluations)
-            for f in ('best_fitness', 'best_kp', 'best_ki', 'best_kd', 'mean_fitness', 'std_fitness',
-                      'worst_fitness', 'active_fitness'):
+            for f in ('best_objective', 'best_kp', 'best_ki', 'best_kd', 'mean_objective', 'std_objective',
+                      'worst_objective', 'active_objective'):
                 setattr(m, f, getattr(last, f) if last else nan)
             m.population_size = int(self.p['population_size'])
         m.sea_dominant_freq_radps = float(sea.dominant_freq_radps) if sea else nan

@@ -2,18 +2,22 @@
 std_msgs/Header header
 uint32 generation
 uint64 evaluations
-float64 best_fitness
+# *_objective: the GA's objective J (objective.py, lower is better), not its selection
+# fitness f(i) of eq. (16). best: the best so far in this run (with its gains); mean, std,
+# worst: over this generation's population
+float64 best_objective
 float64 best_kp
 float64 best_ki
 float64 best_kd
-float64 mean_fitness
-float64 std_fitness
-float64 worst_fitness
+float64 mean_objective
+float64 std_objective
+float64 worst_objective
 uint32 population_size
 # sea state estimated over the sliding window
 float64 sea_dominant_freq_radps
 float64 sea_amplitude_m
-float64 active_fitness
+# J of the controller's active gains on the same model
+float64 active_objective
 bool applied
 string reason
 float64 active_kp

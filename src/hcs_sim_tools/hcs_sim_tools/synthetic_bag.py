@@ -81,7 +81,7 @@ def synthetic_messages(duration_s=40.0, rate_hz=50.0, disturbance_amp=0.8, resid
             tu = TuningReport()
             tu.header = tr.header
             tu.generation = int(t)
-            tu.best_fitness = 10.0 / (1 + t)
+            tu.best_objective = 10.0 / (1 + t)
             tu.applied = abs(t - 30.0) < 1e-9
             tu.active_kp, tu.active_ki, tu.active_kd = gains
             yield '/hcs/tuner/report', 'hcs_msgs/msg/TuningReport', serialize_message(tu), t_ns + 4000
