@@ -4,10 +4,9 @@ receiver's own server thread.
 
 python-can-remote's server runs two threads per client: one reads the client's
 websocket and sends the frame on the client's bus (here filtered_virtual), one waits on
-that bus and writes what arrives to the client. Every frame therefore crossed a thread
-hand-off (a queue, a wake-up, the GIL) between the two sockets. Measured on this 2-core
-machine, a raw round trip through the server (client -> server -> echo client -> server
--> client): queued p50 0.68 / p99 1.46 ms, direct p50 0.47 / p99 1.03-1.10 ms.
+that bus and writes what arrives to the client, so a queued frame crosses a thread
+hand-off (a queue, a wake-up, the GIL) between the two sockets; direct delivery removes
+that hand-off from every hop.
 
 `install()` wraps python-can-remote's RemoteServerProtocol so that each new client's
 bus gets a `deliver` writer (FilteredVirtualBus.send calls it instead of queueing). The
@@ -26,9 +25,8 @@ import socket
 import threading
 
 from can import Message
-# python-can-remote's framing and server class; the server is started by can_server.py,
-# which binds it to 127.0.0.1 only (-H 127.0.0.1), never 0.0.0.0
-from can_remote import protocol as P, server as S  # server host: 127.0.0.1 (can_server.py)
+# python-can-remote's framing and server class (patched here, started by hcs_can.sim.server)
+from can_remote import protocol as P, server as S
 
 from hcs_can.sim.ws_frames import binary_payload
 
