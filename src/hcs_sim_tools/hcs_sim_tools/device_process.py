@@ -2,13 +2,12 @@
 driven from the caller's process over a pipe (ROS-free; used by the fault tests).
 
 Why a process: the devices stand for hardware, which sends on time whatever the host
-does. In the caller's process they share the GIL with everything else there: a
-pytest process's full garbage collection (140 ms measured, its heap grows with every
-recorded frame) or its rclpy executor held the device thread, the sensors fell
-silent for longer than the controller's watchdog, and the controller went to HOLD on
-a fault the test had not injected. Here the child does nothing but send frames: its
-collector is off (the emulator makes no reference cycles), its sending thread runs
-SCHED_FIFO as before.
+does. In the caller's process they would share the GIL with everything else there: a
+full garbage collection of a test process (its heap grows with every recorded frame)
+or its rclpy executor can hold the device thread for longer than the controller's
+watchdog, and the controller would go to HOLD on a fault the test did not inject.
+Here the child does nothing but send frames: its collector is off (the emulator makes
+no reference cycles), and its sending thread runs SCHED_FIFO.
 
     devs = DeviceProcess(url, can_filters=codec.acceptance_filters(()))
     devs.set('WINCH_RELVEL', RelVel_Velocity=0.1)
