@@ -6,10 +6,9 @@ in setup.py, python-can's plugin mechanism) and used inside the simulation's CAN
 with the client's `can_filters`, and runs one thread per client that waits on that bus.
 
 Why: `virtual` queues a deep copy of every frame for every other bus and leaves the
-filtering to the receiver, so each frame woke every client's server thread, most of
-them only to drop it. With eight clients and ~1 400 frames/s in the loop benchmark that
-was ~10 000 wake-ups a second contending for one GIL, on the path of every frame. Here
-a frame is copied and queued only for buses whose filters accept it, which is what a
+filtering to the receiver, so each frame wakes every client's server thread, most of
+them only to drop it, and those wake-ups contend for one GIL on the path of every
+frame. Here a frame is copied and queued only for buses whose filters accept it, which is what a
 CAN controller's acceptance filter does in hardware: nothing reaches the CPU.
 
 Semantics are `virtual`'s otherwise (the same channels: plain VirtualBus instances on
