@@ -3,8 +3,8 @@
 python-can-remote's client sends each frame as one websocket frame with its own
 `sendall`, masking the payload byte by byte in Python. The simulated plant sends the
 frames of one sensor instant together (MRU, deck range, winch sensors, servo status:
-up to 7 frames every 5 ms), so each instant cost up to 7 system calls, 7 TCP segments
-and 7 wake-ups of the CAN server. `batch_writer(bus)` returns a function that frames a
+up to 7 frames every 5 ms), so each instant would cost up to 7 system calls, 7 TCP
+segments and 7 wake-ups of the CAN server. `batch_writer(bus)` returns a function that frames a
 list of messages exactly as RemoteProtocolBase.send_msg and WebSocket.send_frame would
 (binary protocol, masked client frames with a fresh random key per frame) and writes
 them with one `sendall` under the websocket's own send lock, in order. The server reads
@@ -51,7 +51,7 @@ def batch_writer(bus) -> Callable[[Sequence[can.Message]], None] | None:
             or send_lock is None or not getattr(ws, 'mask', False):
         return None
     try:
-        from can_remote import protocol as P  # a client of the server on 127.0.0.1
+        from can_remote import protocol as P  # the binary protocol's constants
         for name in ('BINARY_MSG_STRUCT', 'BINARY_MESSAGE_TYPE', 'IS_EXTENDED_ID', 'IS_ESI'):
             getattr(P, name)
     except (ImportError, AttributeError):

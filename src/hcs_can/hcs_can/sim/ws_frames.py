@@ -5,8 +5,7 @@ Needs the internals of python-can-remote 0.3 (pinned in constraints.txt)."""
 from __future__ import annotations
 
 import can
-# framing constants only; servers are started by can_server.py, bound to 127.0.0.1
-from can_remote import protocol as P  # server host: 127.0.0.1 (can_server.py)
+from can_remote import protocol as P  # framing constants only
 
 
 def binary_payload(msg: can.Message) -> bytes:
