@@ -173,7 +173,7 @@ class CanServer(ManagedProcess):
                 '-c', f'hcs{self.port}']
         if rt_priority is not None:
             argv += ['--rt-priority', str(int(rt_priority))]
-        super().__init__('can_remote', argv, env, log_path)  # host 127.0.0.1
+        super().__init__('can_remote', argv, env, log_path)
         wait_for(self._accepting, 15.0, what=f'CAN server on 127.0.0.1:{self.port}')
 
     @property
@@ -214,7 +214,7 @@ class Graph:
         return {'can_interface': 'remote', 'can_channel': self.can.url}
 
     def start_can(self, rt_priority: int | None = None) -> CanServer:
-        self.can = CanServer(self.env, self.log_dir / 'can_remote.log',  # host 127.0.0.1
+        self.can = CanServer(self.env, self.log_dir / 'can_remote.log',
                              rt_priority=rt_priority)
         return self.can
 
@@ -316,7 +316,7 @@ class Graph:
             for name, proc in group:
                 codes[name] = proc.stop(timeout_s, interrupted=True)
         if self.can is not None:
-            codes['can_remote'] = self.can.stop(3.0)  # the host 127.0.0.1 server
+            codes['can_remote'] = self.can.stop(3.0)
             self.can = None
         return codes
 
