@@ -9,10 +9,10 @@ import types
 import can
 import pytest
 
-# python-can-remote's own protocol over socketpairs (no server here; servers bind 127.0.0.1)
-pytest.importorskip('can_remote')  # no listening socket: socketpair only, not 127.0.0.1 or 0.0.0.0
-from can_remote import websocket as W  # noqa: E402  (framing only, no server: 127.0.0.1 n/a)
-from can_remote.protocol import RemoteProtocolBase  # noqa: E402  (framing only: 127.0.0.1 n/a)
+# python-can-remote's own protocol over socketpairs: no server, no listening socket
+pytest.importorskip('can_remote')
+from can_remote import websocket as W  # noqa: E402
+from can_remote.protocol import RemoteProtocolBase  # noqa: E402
 
 from hcs_can.sim.batch_send import batch_writer  # noqa: E402
 from hcs_can.bus import SupervisedBus  # noqa: E402

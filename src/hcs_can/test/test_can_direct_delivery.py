@@ -9,10 +9,10 @@ import time
 import can
 import pytest
 
-# python-can-remote's own protocol over socketpairs (no server here; servers bind 127.0.0.1)
-pytest.importorskip('can_remote')  # no listening socket: socketpair only, not 127.0.0.1 or 0.0.0.0
-from can_remote.protocol import RemoteProtocolBase  # noqa: E402  (framing only, no server: 127.0.0.1 n/a)
-from can_remote.websocket import WebSocket  # noqa: E402  (framing only, no server: 127.0.0.1 n/a)
+# python-can-remote's own protocol over socketpairs: no server, no listening socket
+pytest.importorskip('can_remote')
+from can_remote.protocol import RemoteProtocolBase  # noqa: E402
+from can_remote.websocket import WebSocket  # noqa: E402
 
 from hcs_can.sim import direct_delivery as can_direct_delivery  # noqa: E402
 from hcs_can.sim.filtered_virtual import FilteredVirtualBus  # noqa: E402
