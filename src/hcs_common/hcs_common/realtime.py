@@ -72,11 +72,10 @@ def policy_of(pid: int = 0) -> tuple[str, int]:
 def freeze_heap() -> int:
     """Exempt every object alive now from the cyclic collector (gc.freeze); returns
     how many. Call once a control-path process has built its nodes: a full (gen 2)
-    collection walks every tracked object, ~45 000 of them after importing rclpy,
-    numpy and cantools, and took 16 ms here -- three control periods at 200 Hz, in
-    whichever thread allocated at the wrong moment. After the freeze a full
-    collection walks only what was allocated since (~0.01 ms); cycles made later are
-    still collected."""
+    collection walks every tracked object (tens of thousands after importing rclpy,
+    numpy and cantools), which can take several control periods, in whichever thread
+    allocated at the wrong moment. After the freeze a full collection walks only what
+    was allocated since; cycles made later are still collected."""
     gc.collect()
     gc.freeze()
     return gc.get_freeze_count()
@@ -86,8 +85,8 @@ def pause_collector():
     """Freeze the heap and switch the cyclic collector off; returns the function that
     switches it back on (and unfreezes). For a process that stamps frames against a
     graph under test (a test's recorder): pytest's heap grows with every recorded
-    frame, and a full collection of it held every thread of the test process for up
-    to 140 ms here. Refcounting still frees everything acyclic meanwhile."""
+    frame, and a full collection of it holds every thread of the test process for
+    longer than a watchdog period. Refcounting still frees everything acyclic meanwhile."""
     was_enabled = gc.isenabled()
     freeze_heap()
     gc.disable()
