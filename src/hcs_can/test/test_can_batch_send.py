@@ -3,8 +3,9 @@ they decode with its own server-side protocol in order, and they go out in one w
 SupervisedBus.send_many falls back to frame-by-frame sends and counts failures."""
 from __future__ import annotations
 
-import socket
+import sys
 import types
+from pathlib import Path
 
 import can
 import pytest
@@ -17,13 +18,8 @@ from can_remote.protocol import RemoteProtocolBase  # noqa: E402
 from hcs_can.sim.batch_send import batch_writer  # noqa: E402
 from hcs_can.bus import SupervisedBus  # noqa: E402
 
-FRAMES = [can.Message(timestamp=123.25, arbitration_id=0x101, is_extended_id=False, data=[1, 2, 3]),
-          can.Message(timestamp=124.5, arbitration_id=0x1ABCDE, is_extended_id=True, data=b''),
-          can.Message(timestamp=2.0, arbitration_id=0x55, is_extended_id=False, is_remote_frame=True,
-                      dlc=4),
-          can.Message(timestamp=1.0, arbitration_id=0x7FF, is_extended_id=False, is_fd=True,
-                      bitrate_switch=True, data=bytes(range(64)))]
-
+sys.path.insert(0, str(Path(__file__).parent))
+from can_test_helpers import FRAMES, assert_receives, socket_pair  # noqa: E402
 
 class RecordingSocket:
     """Stands in for the client's socket: keeps what each sendall wrote."""
@@ -66,20 +62,12 @@ def test_bytes_equal_the_remote_clients_own_frames(monkeypatch):
 
 
 def test_a_batch_decodes_in_order_with_the_server_side_protocol():
-    a, b = socket.socketpair()
-    try:
+    with socket_pair() as (a, b):
         write = batch_writer(client_bus(a))
         write(FRAMES)
         write(FRAMES[:1])
         server = RemoteProtocolBase(W.WebSocket(None, 'can.binary+json.v1', sock=b))
-        for m in FRAMES + FRAMES[:1]:
-            got = server.recv(2.0)
-            assert isinstance(got, can.Message)
-            assert got.equals(m, timestamp_delta=None), (got, m)
-            assert got.timestamp == m.timestamp
-    finally:
-        a.close()
-        b.close()
+        assert_receives(server, FRAMES + FRAMES[:1])
 
 
 def test_other_buses_get_no_batch_writer():

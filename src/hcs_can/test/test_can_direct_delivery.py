@@ -4,7 +4,9 @@ frames instead of blocking the sender."""
 from __future__ import annotations
 
 import socket
+import sys
 import time
+from pathlib import Path
 
 import can
 import pytest
@@ -16,6 +18,9 @@ from can_remote.websocket import WebSocket  # noqa: E402
 
 from hcs_can.sim import direct_delivery as can_direct_delivery  # noqa: E402
 from hcs_can.sim.filtered_virtual import FilteredVirtualBus  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+from can_test_helpers import FRAMES, assert_receives, socket_pair  # noqa: E402
 
 
 class ServerSide:
@@ -32,32 +37,18 @@ def client_protocol(sock):
 
 
 def test_frames_decode_with_the_remote_clients_own_protocol():
-    a, b = socket.socketpair()
-    try:
+    with socket_pair() as (a, b):
         deliver = can_direct_delivery._frame_writer(ServerSide(a))
         assert deliver is not None
-        sent = [can.Message(timestamp=123.25, arbitration_id=0x101, is_extended_id=False, data=[1, 2, 3]),
-                can.Message(timestamp=124.5, arbitration_id=0x1ABCDE, is_extended_id=True, data=b''),
-                can.Message(timestamp=1.0, arbitration_id=0x7FF, is_extended_id=False, is_fd=True,
-                            bitrate_switch=True, data=bytes(range(64)))]
-        for m in sent:
+        for m in FRAMES:
             deliver(m)
-        rx = client_protocol(b)
-        for m in sent:
-            got = rx.recv(2.0)
-            assert isinstance(got, can.Message)
-            assert got.equals(m, timestamp_delta=None), (got, m)
-            assert got.timestamp == m.timestamp
-    finally:
-        a.close()
-        b.close()
+        assert_receives(client_protocol(b), FRAMES)
 
 
 def test_a_receiver_that_stops_reading_loses_frames_and_never_blocks_the_sender():
-    a, b = socket.socketpair()
-    a.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 4096)
-    b.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
-    try:
+    with socket_pair() as (a, b):
+        a.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 4096)
+        b.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
         deliver = can_direct_delivery._frame_writer(ServerSide(a))
         before = can_direct_delivery.dropped_total
         msg = can.Message(arbitration_id=0x101, is_extended_id=False, data=bytes(8))
@@ -74,9 +65,6 @@ def test_a_receiver_that_stops_reading_loses_frames_and_never_blocks_the_sender(
         while rx.recv(0.05) is not None:
             n += 1
         assert n > 0 and n + (can_direct_delivery.dropped_total - before) == 20000
-    finally:
-        a.close()
-        b.close()
 
 
 def test_the_filtered_virtual_bus_hands_accepted_frames_to_its_writer():
@@ -96,11 +84,7 @@ def test_the_filtered_virtual_bus_hands_accepted_frames_to_its_writer():
 
 
 def test_a_json_client_keeps_the_queued_path():
-    a, b = socket.socketpair()
-    try:
+    with socket_pair() as (a, _):
         side = ServerSide(a)
         side._use_binary = False
         assert can_direct_delivery._frame_writer(side) is None
-    finally:
-        a.close()
-        b.close()
