@@ -92,7 +92,7 @@ def main(argv=None) -> int:
     direct = cfg['direct_delivery'] and interface == 'filtered_virtual' and can_direct_delivery.install()
     print(f"[hcs] can_server: {interface} bus per client, {'direct' if direct else 'queued'} delivery, "
           f"host {parsed.host}", file=sys.stderr, flush=True)
-    freeze_heap()  # a full collection of the start-up heap would hold every frame ~10 ms
+    freeze_heap()  # a full collection of the start-up heap would hold every frame meanwhile
     print(f'[hcs] can_server: scheduling {apply_to_process(priority)}', file=sys.stderr, flush=True)
     sys.argv = ['can_remote'] + args  # the arguments parsed above: a loopback host
     remote_main()
