@@ -5,9 +5,9 @@ The setpoint step (0 -> -0.3 m/s) in the case's sea: overshoot < 2 %, settling <
 steady-state error < 1 % (issue 4). evaluation.py isolates the step response from the
 waves by superposition: the same run (same sea, same seed) at setpoint 0 is subtracted.
 That is exact only for a linear plant; the valve's flow gain differs by x1.48 between
-hoisting and paying out, and before the law inverted it (valve_gain.py) the wave
-residuals of the two runs differed by ~2.5 % of the step (paper_case1) at every wave
-reversal of the setpoint-0 run. The same step in a calm sea checks the step response
+hoisting and paying out, and without the law's inverse of it (valve_gain.py) the wave
+residuals of the two runs would differ at every wave reversal of the setpoint-0 run
+(docs/design/valve-map.md). The same step in a calm sea checks the step response
 without any superposition. Also level5_lowering (paper section 3.2): the loop stays
 stable and compensates through the 48 m resonant length of the 13.9 s sea, up to where
 the payload's swing asks the winch for more rope speed than it has.
@@ -73,8 +73,8 @@ def test_setpoint_step_with_the_pid_alone(name):
 
 def test_the_valve_map_removes_the_superposition_residual():
     """Without the valve map (one K both ways, the plant's x1.48 gain step at every
-    reversal) the in-sea step shows ~2.5 % 'overshoot' in paper_case1 that the calm
-    step does not have; with it the two agree."""
+    reversal) the in-sea step shows an 'overshoot' in paper_case1 that the calm step
+    does not have; with it the two agree."""
     sc = load_scenario('paper_case1')
     on = evaluate(sc, None, duration_s=30.0)
     off = evaluate(sc, {'spool_hoist_speed_mps': 0.0, 'spool_payout_speed_mps': 0.0}, duration_s=30.0)
@@ -100,15 +100,14 @@ def test_deck_range_feedforward_beats_the_pid_alone_and_the_mru_feedforward():
 
 def test_level5_lowering_stays_stable_through_the_resonant_length():
     """Section 3.2: lowering at 8 m/min from 20 m through the 48 m resonant length of the
-    13.9 s, 3 m sea (240 s, configured defaults). The payload's swing grows to ~0.55 rad
-    near resonance (0.81 without compensation); its vertical component (twice the swing
-    frequency, ~L theta^2 omega / 2) then asks for more rope speed than the winch has
-    (2.0 m/s hoisting, 3.0 paying out; 4.2 m/s by the end) and the spool saturates from
-    ~211 s, 49-50 m, which no gain fixes. Up to there the loop must compensate and keep
-    its rope-mode damping: with the kd schedule off (kd fixed for 20 m, so the Routh
-    margin ki < w0^2 kd (1 + K kp) shrinks as w0^2 ~ 1/L falls) it rings at the rope mode
-    from ~34 m (1.3 m/s RMS above 4 rad/s), saturates at 35 m and the payload ends up
-    below the deck level."""
+    13.9 s, 3 m sea (240 s, configured defaults). Near resonance the payload swings, and
+    the swing's vertical component (twice the swing frequency, ~L theta^2 omega / 2)
+    asks for more rope speed than the winch has (2.0 m/s hoisting, 3.0 paying out), so
+    the spool saturates past the resonant length, which no gain fixes. Up to the first
+    saturation the loop must compensate and keep its rope-mode damping: with the kd
+    schedule off (kd fixed for 20 m, so the Routh margin ki < w0^2 kd (1 + K kp) shrinks
+    as w0^2 ~ 1/L falls) it rings at the rope mode and the payload ends up below the
+    deck level (docs/design/level5-resonance.md)."""
     sc = load_scenario('level5_lowering')
     f = evaluate(sc, None, step_response=False)
     _show('level5_lowering', f)
