@@ -1,6 +1,7 @@
 """Player against a real subscriber process: byte-identical messages in order, recorded
 timing (error figures printed; the p99 bound is measured by ./scripts/bench.sh record),
-rate factor, /clock, topics of uninstalled types skipped with a warning listing them."""
+rate factor, /clock, topics of uninstalled types skipped with a warning listing them;
+actuator topics only when asked for, never beside a controller."""
 import pickle
 
 import numpy as np
@@ -61,7 +62,8 @@ def test_playback_byte_identical_in_order_at_recorded_timing(tmp_path):
     types = Bag(str(bag))
     list(types.messages())
     topics = [f'{t}:{typ}' for t, typ in types.topic_types().items()]
-    got, _ = _play_into_subscriber(tmp_path, bag, topics, sum(counts.values()))
+    got, _ = _play_into_subscriber(tmp_path, bag, topics, sum(counts.values()),
+                                   play_actuator_topics=True)   # the run has servo commands
     for topic in counts:
         sent = [m.data for m in recorded if m.topic == topic]
         assert [d for _, d in got[topic]] == sent, topic   # bytes identical, same order
@@ -111,7 +113,8 @@ def test_replay_into_recorder_and_report_gives_the_same_figures(tmp_path):
         rec = g.start('hcs_bag', 'recorder', 'recorder.yaml',
                       {'output': str(again), 'include': '/hcs/.*'})
         player = g.start('hcs_bag', 'player', 'player.yaml', {
-            'input': str(bag), 'rate': 8.0, 'include': '/hcs/.*', 'wait_for_subscribers_s': 30.0})
+            'input': str(bag), 'rate': 8.0, 'include': '/hcs/.*', 'wait_for_subscribers_s': 30.0,
+            'play_actuator_topics': True})   # no controller here: the servo commands replay too
         wait_for(lambda: not player.alive(), TIMEOUT, what='player to finish')
         assert player.proc.returncode == 0, player.log_text()[-3000:]
         import signal
@@ -124,3 +127,83 @@ def test_replay_into_recorder_and_report_gives_the_same_figures(tmp_path):
     for key in ('compensation_ratio', 'rms_tracking_error_mps', 'max_abs_error_mps'):
         assert b[key] == pytest.approx(a[key], rel=1e-9), key
     assert [p['mode'] for p in b['phases']] == [p['mode'] for p in a['phases']]
+
+
+def _actuator_bag(path, n=100):
+    """2 s at 50 Hz of /chat (String) and /hcs/servo/command (ServoCommand)."""
+    from hcs_msgs.msg import ServoCommand
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+    w = BagWriter(str(path), clock=lambda: 0)
+    w.add_topic(TopicInfo.from_installed('/chat', 'std_msgs/msg/String', qos_yaml([Qos()])))
+    w.add_topic(TopicInfo.from_installed('/hcs/servo/command', 'hcs_msgs/msg/ServoCommand',
+                                         qos_yaml([Qos()])))
+    t0 = 1_700_000_000 * 10**9
+    for k in range(n):
+        w.write('/chat', dds_aligned(serialize_message(String(data=str(k)))), t0 + k * 20_000_000)
+        w.write('/hcs/servo/command', dds_aligned(serialize_message(ServoCommand())),
+                t0 + k * 20_000_000 + 1000)
+    w.close()
+    return n
+
+
+TOPICS = ['/chat:std_msgs/msg/String', '/hcs/servo/command:hcs_msgs/msg/ServoCommand']
+
+# a node named `controller` or another node publishing the servo command, until SIGINT
+STAND_IN = '''
+import sys, rclpy
+from rclpy.node import Node
+from hcs_msgs.msg import ServoCommand
+rclpy.init()
+node = Node(sys.argv[1])
+if sys.argv[2] == 'publish':
+    node.create_publisher(ServoCommand, '/hcs/servo/command', 10)
+print('ready', flush=True)
+try:
+    rclpy.spin(node)
+except BaseException:
+    pass
+'''
+
+
+def test_player_plays_no_actuator_topic_by_default(tmp_path):
+    n = _actuator_bag(tmp_path / 'act.mcap')
+    got, log = _play_into_subscriber(tmp_path, tmp_path / 'act.mcap', TOPICS, 0, idle_exit=2.0,
+                                     include='.*')
+    assert len(got['/chat']) == n
+    assert got['/hcs/servo/command'] == []
+    assert 'not playing actuator topics /hcs/servo/command (play_actuator_topics is false)' in log
+
+
+def test_player_plays_actuator_topics_when_asked_and_no_controller_is_there(tmp_path):
+    n = _actuator_bag(tmp_path / 'act.mcap')
+    got, log = _play_into_subscriber(tmp_path, tmp_path / 'act.mcap', TOPICS, 2 * n,
+                                     play_actuator_topics=True, start_delay_s=1.0)
+    assert len(got['/chat']) == n and len(got['/hcs/servo/command']) == n
+
+
+@pytest.mark.parametrize('stand_in,why', [
+    (('controller', 'idle'), 'node /controller is on the graph'),
+    (('rogue_cmd', 'publish'), '/rogue_cmd publishes /hcs/servo/command'),
+], ids=['node named controller', 'another servo command publisher'])
+def test_player_refuses_actuator_topics_beside_a_controller(tmp_path, stand_in, why):
+    _actuator_bag(tmp_path / 'act.mcap')
+    out = tmp_path / 'got.pickle'
+    with Graph(tmp_path / 'logs') as g:
+        other = g.start_python('stand_in', ['-c', STAND_IN, *stand_in])
+        wait_for(lambda: 'ready' in other.log_text(), 60, what='the controller stand-in')
+        sub = g.start_python('sub', ['-m', 'hcs_sim_tools.load_subscriber', '--timeout',
+                                     str(TIMEOUT), '--out', str(out)]
+                             + [a for t in TOPICS for a in ('--topic', t)])
+        player = g.start('hcs_bag', 'player', 'player.yaml', {
+            'input': str(tmp_path / 'act.mcap'), 'play_actuator_topics': True,
+            'wait_for_subscribers_s': 30.0, 'start_delay_s': 1.0})
+        wait_for(lambda: not player.alive(), TIMEOUT, what='player to refuse')
+        log = player.log_text()
+        assert player.proc.returncode == 2, log[-3000:]
+        assert 'Traceback' not in log
+        assert f'[player] refused: actuator topics /hcs/servo/command not played: a controller is ' \
+               f'on the graph ({why})' in log
+        sub.stop()
+    got = pickle.loads(out.read_bytes())
+    assert got['/hcs/servo/command'] == [] and got['/chat'] == []

@@ -119,7 +119,8 @@ def player_timing(tmp: Path) -> dict:
                                '--timeout', '120', '--out', str(got_path)]
                        + [x for t in topics for x in ('--topic', t)])
         player = g.start('hcs_bag', 'player', 'player.yaml',
-                         {'input': str(bag), 'wait_for_subscribers_s': 30.0})
+                         {'input': str(bag), 'wait_for_subscribers_s': 30.0,
+                          'play_actuator_topics': True})  # the run has servo commands, no controller
         wait_for(got_path.exists, 150, what='subscriber got everything')
         wait_for(lambda: not player.alive(), 30, what='player exit')
     got = pickle.loads(got_path.read_bytes())

@@ -3,8 +3,19 @@
 The CDR bytes go out exactly as recorded (``Publisher.publish(bytes)``), paced by the
 recorded log times: ``rate`` factor, ``start_offset_s``, ``loop``, include/exclude
 topic filter, optional ``/clock`` (rosgraph_msgs/Clock, bag time) for nodes running
-with ``use_sim_time``. Topics whose type is not installed are skipped with one warning
-listing the types. Exits when done (unless ``loop``), on SIGINT/SIGTERM without a traceback.
+with ``use_sim_time``. Topics whose schema name is not a message type of an installed
+interface package are skipped (hcs_bag.typesupport: no module is imported for them),
+counted, with one warning listing the types and reasons. Exits when done (unless
+``loop``), on SIGINT/SIGTERM without a traceback.
+
+Actuator topics (/hcs/servo/command, /hcs/safety/estop, the set_mode service's topics;
+hcs_bag.playback) are never played unless ``play_actuator_topics`` is true, and even
+then not while a controller is on the graph (a node named ``controller``, another node
+publishing an actuator topic, or the set_mode service offered): checked after the
+discovery pause and every 0.5 s while playing. A controller there ends the player with
+a one-line error and exit 2 before (or without any further) actuator message: the
+replay that was asked for cannot be the one that happens, and a partial one would be
+taken for it. The player never calls a service.
 
     install/lib/hcs_bag/player --ros-args --params-file config/player.yaml -p input:=runs/x/run.mcap
 """
@@ -18,11 +29,11 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from hcs_common.ros_helpers import (OK, WARN, DiagnosticsPublisher, ParameterConfigError,
+from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, ParameterConfigError,
                                     ParamSpec, declare_parameters, diag_status)
 
 from hcs_bag.bag_reader import BagError
-from hcs_bag.playback import due_wall_ns, load_plan
+from hcs_bag.playback import controller_evidence, due_wall_ns, is_actuator_topic, load_plan
 from hcs_bag.topic_filter import TopicFilter
 from hcs_bag.typesupport import get_message
 
@@ -43,7 +54,14 @@ PARAMS = [
               'every played topic has a subscriber; 0 = start at once', min=0.0, fallback=0.0),
     ParamSpec('start_delay_s', 'double', 'pause after creating the publishers (discovery)',
               min=0.0, fallback=0.5),
+    ParamSpec('play_actuator_topics', 'bool', 'also play /hcs/servo/command, /hcs/safety/estop '
+              'and set_mode topics (refused while a controller is on the graph)', fallback=False),
 ]
+CONTROLLER_CHECK_PERIOD_NS = 500_000_000   # graph check while actuator topics play
+
+
+class ControllerOnGraph(RuntimeError):
+    """Actuator topics were to be played while a controller is on the graph."""
 
 
 class Player(Node):
@@ -53,14 +71,25 @@ class Player(Node):
         if not p['input']:
             raise ValueError('parameter input: no MCAP file given (-p input:=FILE.mcap)')
         self.filter = TopicFilter(p['include'], p['exclude'])
-        self.msgs, plans, self.first_ns = load_plan(p['input'], self.filter, p['start_offset_s'])
+        self.refused = 0          # topics refused (type) + refused starts (controller)
+        self.last_refusal = ''
+        self.actuators_left_out: list[str] = []
+        self.msgs, plans, self.first_ns = load_plan(p['input'], self.filter, p['start_offset_s'],
+                                                    actuators=p['play_actuator_topics'],
+                                                    left_out=self.actuators_left_out)
+        if self.actuators_left_out:
+            self.get_logger().info(f'not playing actuator topics {", ".join(self.actuators_left_out)} '
+                                   f'(play_actuator_topics is false)')
         self.pubs = {}
         unknown: dict[str, list[str]] = {}
+        reasons: dict[str, str] = {}
         for topic, plan in plans.items():
             try:
                 cls = get_message(plan.type)
-            except LookupError:
+            except LookupError as exc:
                 unknown.setdefault(plan.type or '(no schema)', []).append(topic)
+                reasons[plan.type or '(no schema)'] = str(exc)
+                self._refuse(f'{topic}: {exc}')
                 continue
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=p['queue_depth'],
                              reliability=ReliabilityPolicy.RELIABLE if plan.reliable
@@ -70,9 +99,12 @@ class Player(Node):
             self.pubs[topic] = self.create_publisher(cls, topic, qos)
         self.skipped_types = unknown
         if unknown:
-            listing = '; '.join(f'{t} ({", ".join(sorted(ts))})' for t, ts in sorted(unknown.items()))
+            listing = '; '.join(f'{t} ({", ".join(sorted(ts))}): {reasons[t]}'
+                                for t, ts in sorted(unknown.items()))
             self.get_logger().warning(f'skipping {sum(len(v) for v in unknown.values())} topics whose '
-                                      f'message types are not installed: {listing}')
+                                      f'message types are not installed interface types: {listing}')
+        self.actuator_pubs = sorted(t for t in self.pubs if is_actuator_topic(t))
+        self._next_check_ns = 0
         self.clock_pub = None
         if p['clock']:
             from rosgraph_msgs.msg import Clock
@@ -84,10 +116,35 @@ class Player(Node):
         self.get_logger().info(f'playing {p["input"]}: {len(self.msgs)} messages on '
                                f'{len(self.pubs)} topics at rate {p["rate"]}')
 
+    def _refuse(self, why: str) -> None:
+        self.refused += 1
+        self.last_refusal = why
+
+    def controller_check(self) -> None:
+        """ControllerOnGraph when actuator topics are to be played and a controller is
+        on the graph (hcs_bag.playback.controller_evidence)."""
+        if not self.actuator_pubs:
+            return
+        me = f'{self.get_namespace().rstrip("/")}/{self.get_name()}'
+        pubs = {t: [f'{i.node_namespace.rstrip("/")}/{i.node_name}'
+                    for i in self.get_publishers_info_by_topic(t)] for t in self.actuator_pubs}
+        why = controller_evidence(self.get_node_names_and_namespaces(), pubs,
+                                  [n for n, _ in self.get_service_names_and_types()], me)
+        if why:
+            self._refuse(f'actuator topics {", ".join(self.actuator_pubs)} not played: '
+                         f'a controller is on the graph ({why})')
+            self.diag.publish_now()
+            raise ControllerOnGraph(self.last_refusal)
+
     def collect(self):
         level = WARN if self.skipped_types else OK
+        if self.last_refusal.startswith('actuator topics'):
+            level = ERROR
         values = {'input': self.p['input'], 'published': self.published, 'topics': len(self.pubs),
-                  'max_late_ms': round(self.late_ns_max / 1e6, 3)}
+                  'max_late_ms': round(self.late_ns_max / 1e6, 3), 'refused': self.refused,
+                  'last_refusal': self.last_refusal,
+                  'actuator_topics_played': ', '.join(self.actuator_pubs),
+                  'actuator_topics_not_played': ', '.join(self.actuators_left_out)}
         if self.skipped_types:
             values['skipped_types'] = ', '.join(sorted(self.skipped_types))
         return [diag_status('player', level, f'published {self.published}', values)]
@@ -111,6 +168,7 @@ class Player(Node):
         t_end = time.monotonic() + p['start_delay_s']
         while rclpy.ok() and time.monotonic() < t_end:
             rclpy.spin_once(self, timeout_sec=0.02)
+        self.controller_check()   # after the discovery pause, before the first message
         rate = p['rate']
         clock_step = int(1e9 / p['clock_rate_hz'])   # wall ns between clock messages
         while rclpy.ok():
@@ -133,6 +191,9 @@ class Player(Node):
                     time.sleep(min(wait, 50_000_000) / 1e9)
                     if not rclpy.ok():
                         return
+                if self.actuator_pubs and now >= self._next_check_ns:
+                    self.controller_check()
+                    self._next_check_ns = now + CONTROLLER_CHECK_PERIOD_NS
                 pub.publish(m.data)
                 self.published += 1
                 self.late_ns_max = max(self.late_ns_max, time.monotonic_ns() - due)
@@ -157,7 +218,11 @@ def main(args=None) -> int:
         except (ParameterConfigError, ValueError) as exc:
             print(f'[player] configuration error: {exc}', file=sys.stderr, flush=True)
             return 2
-        node.play()
+        try:
+            node.play()
+        except ControllerOnGraph as exc:
+            print(f'[player] refused: {exc}', file=sys.stderr, flush=True)
+            return 2
         # let reliable subscribers take the last messages before the process goes away
         t_end = time.monotonic() + 0.5
         while rclpy.ok() and time.monotonic() < t_end:
