@@ -15,9 +15,8 @@ from hcs_common.ros_helpers import executor_kind  # noqa: E402
 
 
 def nodes(*kinds):
-    # the controller keeps its declared parameters in .p, the drivers and the plant in .params
-    return [types.SimpleNamespace(**{'p' if i % 2 else 'params': {} if k is None else {'executor': k}})
-            for i, k in enumerate(kinds)]
+    # every node keeps its declared parameters in .params
+    return [types.SimpleNamespace(params={} if k is None else {'executor': k}) for k in kinds]
 
 
 def test_executor_kind_follows_the_parameter():
@@ -50,7 +49,7 @@ def test_a_node_on_either_executor_runs_its_timers_and_stops_on_sigint(tmp_path,
         class Ticker(Node):
             def __init__(self):
                 super().__init__('ticker')
-                self.p = {{'executor': {kind!r}}}
+                self.params = {{'executor': {kind!r}}}
                 self.n = 0
                 self.create_timer(0.01, self.tick)
 

@@ -24,6 +24,9 @@ from hcs_bag.schema import MESSAGE_ENCODING, SCHEMA_ENCODING, TopicInfo
 PROFILE = 'ros2'
 LIBRARY = 'hcs_bag'
 METADATA_VERSION = 8
+_COMPRESSION = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
+                'none': CompressionType.NONE}
+COMPRESSIONS = tuple(_COMPRESSION)   # the chunk compressions BagWriter writes
 
 
 class BagWriteError(OSError):
@@ -59,8 +62,7 @@ class BagWriter:
         # a chunk closes at 90 % of its duration: with poll() called every 10 % (the
         # recorder's timer) no message waits longer than chunk_duration_s unflushed
         self._age_limit_ns = int(0.9 * self.chunk_duration_ns)
-        self.compression = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
-                            'none': CompressionType.NONE, '': CompressionType.NONE}[compression]
+        self.compression = _COMPRESSION[compression or 'none']
         self.max_file_size = int(max_file_size_bytes)
         self.max_file_duration_ns = int(max_file_duration_s * 1e9)
         self.fsync = fsync

@@ -22,42 +22,34 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
-from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, ParamSpec,
-                                    declare_parameters, diag_status)
+from hcs_common.ros_helpers import (EXECUTOR, ERROR, OK, WARN, DiagnosticsPublisher,
+                                    declare_parameters, diag_status, param, parameter_counters)
 
-from hcs_bag.bag_writer import BagWriteError, BagWriter
+from hcs_bag.bag_writer import COMPRESSIONS, BagWriteError, BagWriter
 from hcs_bag.qos import Qos, adapt_to_offers, qos_yaml
 from hcs_bag.schema import SchemaError, TopicInfo, header_stamp_ns
 from hcs_bag.topic_filter import TopicFilter
 from hcs_bag.typesupport import get_message
 
 PARAMS = [
-    ParamSpec('output', 'string', 'MCAP file to write (split files get _1, _2, ... suffixes)',
-              fallback='runs/latest/run.mcap'),
-    ParamSpec('include', 'string', 'regex (full match) of topics to record; empty = all', fallback='.*'),
-    ParamSpec('exclude', 'string', 'regex (full match) of topics not to record; empty = none', fallback=''),
-    ParamSpec('discovery_period_s', 'double', 'how often the graph is searched for new topics',
-              min=0.05, max=60.0, fallback=0.5),
-    ParamSpec('queue_depth', 'int', 'subscription history depth (keep last)', min=1, max=100000,
-              fallback=1000),
-    ParamSpec('chunk_size_bytes', 'int', 'close a chunk at this size', min=1024, max=1 << 30,
-              fallback=1 << 20),
-    ParamSpec('chunk_duration_s', 'double', 'close a chunk when its first message is this old '
-              '(bounds the loss after a SIGKILL)', min=0.01, max=60.0, fallback=1.0),
-    ParamSpec('compression', 'string', 'chunk compression: zstd, lz4 or none', fallback='zstd'),
-    ParamSpec('max_file_size_bytes', 'int', 'split the recording at this size; 0 = never',
-              min=0, fallback=0),
-    ParamSpec('max_file_duration_s', 'double', 'split the recording after this long; 0 = never',
-              min=0.0, fallback=0.0),
-    ParamSpec('fsync', 'bool', 'fsync each chunk (power-loss safety, costs I/O)', fallback=False),
-    ParamSpec('diagnostics_period_s', 'double', 'period of /diagnostics reports', min=0.1, max=60.0,
-              fallback=1.0),
-    ParamSpec('write_enabled', 'bool', 'false = subscribe and count only (benchmark baseline)',
-              fallback=True),
-    ParamSpec('stats_file', 'string', 'if set, a JSON of the final counters is written here on exit',
-              fallback=''),
-    ParamSpec('executor', 'string', 'events (rclpy EventsExecutor, lower CPU) or single',
-              fallback='events'),
+    param('output', 'string', 'MCAP file to write (split files get _1, _2, ... suffixes)'),
+    param('include', 'string', 'regex (full match) of topics to record; empty = all'),
+    param('exclude', 'string', 'regex (full match) of topics not to record; empty = none'),
+    param('discovery_period_s', 'double', 'how often the graph is searched for new topics',
+          min=0.05, max=60.0),
+    param('queue_depth', 'int', 'subscription history depth (keep last)', min=1, max=100000),
+    param('chunk_size_bytes', 'int', 'close a chunk at this size', min=1024, max=1 << 30),
+    param('chunk_duration_s', 'double', 'close a chunk when its first message is this old '
+          '(bounds the loss after a SIGKILL)', min=0.01, max=60.0),
+    param('compression', 'string', 'chunk compression', choices=COMPRESSIONS),
+    param('max_file_size_bytes', 'int', 'split the recording at this size; 0 = never', min=0),
+    param('max_file_duration_s', 'double', 'split the recording after this long; 0 = never',
+          min=0.0),
+    param('fsync', 'bool', 'fsync each chunk (power-loss safety, costs I/O)'),
+    param('diagnostics_period_s', 'double', 'period of /diagnostics reports', min=0.1, max=60.0),
+    param('write_enabled', 'bool', 'false = subscribe and count only (benchmark baseline)'),
+    param('stats_file', 'string', 'if set, a JSON of the final counters is written here on exit'),
+    EXECUTOR,
 ]
 
 
@@ -72,11 +64,7 @@ def _qos_from_rclpy(q) -> Qos:
 class Recorder(Node):
     def __init__(self):
         super().__init__('recorder')
-        p = self.p = declare_parameters(self, PARAMS)
-        if p['compression'] not in ('zstd', 'lz4', 'none'):
-            raise ValueError(f'parameter compression: {p["compression"]!r} is not zstd, lz4 or none')
-        if p['executor'] not in ('events', 'single'):
-            raise ValueError(f'parameter executor: {p["executor"]!r} is not events or single')
+        p = self.params = declare_parameters(self, PARAMS)   # read-only: refusals counted
         self.filter = TopicFilter(p['include'], p['exclude'])
         try:
             self.writer = BagWriter(p['output'], chunk_size=p['chunk_size_bytes'],
@@ -125,7 +113,7 @@ class Recorder(Node):
                 continue
             if not info.type_hash:
                 info.type_hash = str(pubs[0].topic_type_hash)
-            sub_q = adapt_to_offers([_qos_from_rclpy(e.qos_profile) for e in pubs], self.p['queue_depth'])
+            sub_q = adapt_to_offers([_qos_from_rclpy(e.qos_profile) for e in pubs], self.params['queue_depth'])
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=sub_q.depth,
                              reliability=ReliabilityPolicy(sub_q.reliability),
                              durability=DurabilityPolicy(sub_q.durability))
@@ -133,7 +121,7 @@ class Recorder(Node):
             # message-lost events: only with the SingleThreadedExecutor; the EventsExecutor of
             # rclpy 7.1.6 spins forever in EventHandler.take_data once such an event fires
             events = (SubscriptionEventCallbacks(message_lost=self._on_lost, use_default_callbacks=False)
-                      if self.p['executor'] == 'single' else SubscriptionEventCallbacks(use_default_callbacks=False))
+                      if self.params['executor'] == 'single' else SubscriptionEventCallbacks(use_default_callbacks=False))
             self.subs[topic] = self.create_subscription(
                 msg_cls, topic, self._callback(topic, info.has_stamp), qos, raw=True,
                 event_callbacks=events)
@@ -152,7 +140,7 @@ class Recorder(Node):
         now = time.time_ns
         counts = self.received_per_topic
         counts[topic] = 0
-        if not self.p['write_enabled']:
+        if not self.params['write_enabled']:
             def count_only(data):
                 t = now()
                 self.received += 1
@@ -216,13 +204,14 @@ class Recorder(Node):
         values = {'output': w.current_path, 'files': len(w.files), 'topics': len(self.subs),
                   'messages': w.total_messages, 'bytes': w.total_bytes, 'received': self.received,
                   'msgs_per_s': round(self._rate, 1), 'drops': drops, 'message_lost_events': self.lost,
-                  'not_written': self.not_written, 'disk_errors': self.disk_errors}
+                  'not_written': self.not_written, 'disk_errors': self.disk_errors,
+                  **parameter_counters(self)}
         for topic, why in self.skipped.items():
             values[f'skipped {topic}'] = why
         return [diag_status('recorder', level, msg, values)]
 
     def close(self):
-        if self.p['stats_file']:
+        if self.params['stats_file']:
             self._write_stats()
         if self.writer.closed:
             return
@@ -243,9 +232,9 @@ class Recorder(Node):
                  'written': w.total_messages, 'bytes': w.total_bytes,
                  'message_lost_events': self.lost, 'not_written': self.not_written,
                  'disk_errors': self.disk_errors, 'first_rx_ns': self.first_rx_ns,
-                 'last_rx_ns': self.last_rx_ns, 'write_enabled': self.p['write_enabled'],
-                 'executor': self.p['executor']}
-        path = self.p['stats_file']
+                 'last_rx_ns': self.last_rx_ns, 'write_enabled': self.params['write_enabled'],
+                 'executor': self.params['executor']}
+        path = self.params['stats_file']
         try:
             with open(path + '.tmp', 'w') as f:
                 json.dump(stats, f)
@@ -255,24 +244,27 @@ class Recorder(Node):
 
 
 def spin_node(factory, args=None) -> int:
-    """rclpy.init, build the node, spin it on the executor its ``executor`` parameter names
-    (EventsExecutor or SingleThreadedExecutor), finish cleanly on SIGINT/SIGTERM."""
+    """Check the params files, rclpy.init, build the node, spin it on the executor its
+    ``executor`` parameter names, finish cleanly on SIGINT/SIGTERM; a configuration
+    error is one line and exit 2."""
     from rclpy.executors import ExternalShutdownException
-    from hcs_common.ros_helpers import ParameterConfigError, make_executor
-    rclpy.init(args=args)
+    from hcs_common.ros_helpers import (CONFIG_ERRORS, check_shared_overrides, configuration_error,
+                                        init, make_executor, spin)
+    try:
+        init(args)
+    except CONFIG_ERRORS as exc:
+        return configuration_error(exc)
     node = None
     try:
         try:
             node = factory()
-        except (ParameterConfigError, ValueError) as exc:
-            print(f'[hcs] configuration error: {exc}', file=sys.stderr, flush=True)
-            return 2
-        executor = make_executor(node.p.get('executor', 'events'))
+            check_shared_overrides([node])
+        except CONFIG_ERRORS as exc:
+            return configuration_error(exc)
+        kind = node.params['executor']
+        executor = make_executor(kind)
         executor.add_node(node)
-        # EventsExecutor.spin() of rclpy 7.1.6 neither runs timers nor returns on shutdown
-        # here; spin_once in a loop does both (and is what spin() does for the others)
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        spin(executor, kind)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -1,11 +1,20 @@
-"""Strict YAML loading for hcs configuration files.
+"""The one validation system of hcs: strict YAML loading and one spec type, `Field`.
 
-Every key carries its unit in its name (`mass_kg`, `drum_radius_m`), so a wrong
-unit shows up as an unknown key. Errors name the file and the dotted key path.
+A Field states what one key must hold: its type, unit, range, choices and meaning. The
+same Fields check the plant and scenario files (nested in a `Schema`), the controller's
+settings table, the GA and tuner configuration, and (through the rclpy adapter in
+hcs_common.ros_helpers) every node's parameters, at start-up and on every update.
+`check_value` is the one check; a failure is a ConfigError naming the file (when known)
+and the key. Values live in config/*.yaml only: a node parameter has no default in code.
+
+Every key carries its unit in its name (`mass_kg`, `drum_radius_m`), so a wrong unit
+shows up as an unknown key. ROS-free.
 """
 from __future__ import annotations
 
+import difflib
 import math
+import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -44,12 +53,22 @@ def load_yaml(path: str | Path) -> dict:
 
 _MISSING = object()
 
+# kinds by their ROS parameter-type names (the node parameter tables use these)
+_KINDS = {'double': float, 'int': int, 'bool': bool, 'string': str}
+
 
 @dataclass
 class Field:
-    """One expected key: its type, bounds and default (no default = required)."""
+    """One expected key: type, unit, range, choices, meaning.
 
-    kind: type | tuple = float
+    kind: a Python type (or a tuple of them), or 'double' | 'int' | 'bool' | 'string'.
+    min/max bound numbers (min_exclusive/max_exclusive make them strict); choices lists
+    the accepted values; check(value) returns a problem text or None. default (file
+    schemas only: scenario keys that may be left out) makes a key optional; node
+    parameters never have one. name, dynamic (may change at run time) and scope are
+    used by the parameter tables (`param`)."""
+
+    kind: type | tuple | str = float
     min: float | None = None
     max: float | None = None
     default: Any = _MISSING
@@ -57,6 +76,44 @@ class Field:
     min_exclusive: bool = False
     check: Callable[[Any], str | None] | None = None
     doc: str = ''
+    unit: str = ''
+    max_exclusive: bool = False
+    name: str = ''
+    dynamic: bool = False
+    scope: str = ''
+
+    def __post_init__(self):
+        if isinstance(self.kind, str):
+            if self.kind not in _KINDS:
+                raise ValueError(f'Field {self.name}: kind must be one of {", ".join(_KINDS)}, '
+                                 f'got {self.kind!r}')
+            self.kind = _KINDS[self.kind]
+        if self.choices is not None:
+            self.choices = tuple(self.choices)
+
+    @property
+    def kind_name(self) -> str:
+        """The ROS parameter-type name of a scalar kind ('double', 'int', 'bool', 'string')."""
+        for name, kind in _KINDS.items():
+            if self.kind is kind:
+                return name
+        raise ValueError(f'{self.name}: {self.kind!r} is not a parameter type')
+
+    @property
+    def description(self) -> str:
+        """doc, then the unit and the choices (the text a parameter descriptor shows)."""
+        parts = [self.doc]
+        if self.unit:
+            parts.append(f'[{self.unit}]')
+        if self.choices:
+            parts.append('(' + ' | '.join(str(c) for c in self.choices) + ')')
+        return ' '.join(p for p in parts if p)
+
+
+def param(name: str, kind: str, doc: str, min: float | None = None, max: float | None = None,
+          **kw) -> Field:
+    """A node parameter: a named Field (its value comes from the node's YAML)."""
+    return Field(kind, min=min, max=max, doc=doc, name=name, **kw)
 
 
 @dataclass
@@ -77,7 +134,8 @@ class Schema:
         for key in data:
             if key not in self.fields and not self.allow_extra:
                 raise ConfigError(source, _join(prefix, key),
-                                  f'unknown key (expected one of: {", ".join(self.fields)})')
+                                  f'unknown key{suggestion(str(key), self.fields)} (expected one of: '
+                                  f'{", ".join(self.fields)})')
         for key, spec in self.fields.items():
             path = _join(prefix, key)
             if key not in data:
@@ -105,30 +163,32 @@ def _join(prefix: str, key: str) -> str:
 
 
 def check_value(value: Any, spec: Field, source=None, path: str | None = None) -> Any:
+    """The value if `spec` accepts it (an int becomes a float where a float is asked);
+    else a ConfigError naming `source` (the file, when known) and `path` (the key)."""
+    path = path or spec.name or None
     kinds = spec.kind if isinstance(spec.kind, tuple) else (spec.kind,)
-    if float in kinds and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
     if isinstance(value, bool) and bool not in kinds:
         raise ConfigError(source, path, f'expected {_kind_name(kinds)}, got a boolean')
+    if not isinstance(value, bool):
+        if float in kinds and isinstance(value, numbers.Real) and not isinstance(value, float):
+            value = float(value)
+        elif int in kinds and isinstance(value, numbers.Integral) and not isinstance(value, int):
+            value = int(value)
     if not isinstance(value, kinds):
         hint = ''
         if isinstance(value, str) and float in kinds:
             hint = ' (write a plain number in the unit the key name carries)'
         raise ConfigError(source, path,
                           f'expected {_kind_name(kinds)}, got {type(value).__name__} {value!r}{hint}')
-    if isinstance(value, float):
-        if not math.isfinite(value):
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if isinstance(value, float) and not math.isfinite(value):
             raise ConfigError(source, path, f'must be finite, got {value}')
         if spec.min is not None and (value < spec.min or (spec.min_exclusive and value <= spec.min)):
             op = '>' if spec.min_exclusive else '>='
             raise ConfigError(source, path, f'must be {op} {spec.min}, got {value}')
-        if spec.max is not None and value > spec.max:
-            raise ConfigError(source, path, f'must be <= {spec.max}, got {value}')
-    if isinstance(value, int) and not isinstance(value, bool):
-        if spec.min is not None and value < spec.min:
-            raise ConfigError(source, path, f'must be >= {spec.min}, got {value}')
-        if spec.max is not None and value > spec.max:
-            raise ConfigError(source, path, f'must be <= {spec.max}, got {value}')
+        if spec.max is not None and (value > spec.max or (spec.max_exclusive and value >= spec.max)):
+            op = '<' if spec.max_exclusive else '<='
+            raise ConfigError(source, path, f'must be {op} {spec.max}, got {value}')
     if spec.choices is not None and value not in spec.choices:
         raise ConfigError(source, path, f'must be one of {list(spec.choices)}, got {value!r}')
     if spec.check is not None:
@@ -158,3 +218,58 @@ def load_and_validate(path: str | Path, schema: Schema, section: str | None = No
             raise ConfigError(path, section, 'missing section')
         return schema.validate(data[section], path, section)
     return schema.validate(data, path)
+
+
+# ---------------------------------------------------------------- ROS params files
+PARAMS_KEY = 'ros__parameters'
+
+
+def load_params_file(path: str | Path) -> dict[str, dict]:
+    """A ROS params file, checked for what rcl would refuse: {section: {param: value}}.
+
+    The top level maps node names (or wildcards such as `/**`) to `ros__parameters:`
+    mappings; nested mappings inside become dotted names (as rcl reads them). A syntax
+    error, another shape, an empty value or a mixed-type list is a ConfigError naming the
+    file and the key."""
+    data = load_yaml(path)
+    out: dict[str, dict] = {}
+    for node, section in data.items():
+        if not isinstance(node, str):
+            raise ConfigError(path, str(node), 'a node name must be a string')
+        if not isinstance(section, dict) or PARAMS_KEY not in section:
+            raise ConfigError(path, node, f'expected `{node}: {PARAMS_KEY}:` with the '
+                              'parameters below it')
+        extra = [k for k in section if k != PARAMS_KEY]
+        if extra:
+            raise ConfigError(path, f'{node}.{extra[0]}', f'unexpected key beside {PARAMS_KEY}')
+        params = section[PARAMS_KEY]
+        if not isinstance(params, dict):
+            raise ConfigError(path, f'{node}.{PARAMS_KEY}',
+                              f'expected a mapping of parameters, got {type(params).__name__}')
+        flat: dict = {}
+        _flatten(params, '', flat, path, f'{node}.{PARAMS_KEY}')
+        out[node] = flat
+    return out
+
+
+def _flatten(params: dict, prefix: str, out: dict, path, where: str) -> None:
+    for key, value in params.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            _flatten(value, f'{name}.', out, path, where)
+            continue
+        if value is None:
+            raise ConfigError(path, f'{where}.{name}', 'no value')
+        if isinstance(value, list):
+            kinds = {bool if isinstance(v, bool) else float if isinstance(v, float) else type(v)
+                     for v in value}
+            if not value or len(kinds) != 1 or not kinds <= {bool, int, float, str}:
+                raise ConfigError(path, f'{where}.{name}',
+                                  'a list must be non-empty and hold one scalar type')
+        out[name] = value
+
+
+def suggestion(name: str, known) -> str:
+    """' (did you mean 'x'?)' for a near miss among `known`, else ''."""
+    close = difflib.get_close_matches(name, list(known), n=1)
+    return f" (did you mean '{close[0]}'?)" if close else ''

@@ -1,20 +1,31 @@
 """Small rclpy helpers shared by every hcs node (the only hcs_common module that
-imports rclpy). Parameters have no defaults in code: their values come from the
-node's YAML in config/ (one source of truth); code holds types, ranges, docs."""
+imports rclpy), and the rclpy adapter of the validation system (hcs_common.config).
+
+Parameters: each node lists its parameters as config.Fields (`param`); their values
+come from the node's YAML in config/ only (no defaults in code). `declare_parameters`
+declares them with typed, ranged descriptors and refuses a start with a missing,
+invalid or unknown parameter; a ParameterGuard then checks every update with the same
+Fields, answers successful=false with the reason and counts the refusals for the node's
+/diagnostics. `run_nodes` checks the --params-file files strictly before rclpy reads
+them (a malformed file is one line and exit 2, not an rclpy traceback)."""
 from __future__ import annotations
 
-import math
 import sys
-from dataclasses import dataclass
 from typing import Callable, Iterable
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.parameter import Parameter
+
+from hcs_common import paths
+from hcs_common.config import (ConfigError, Field, check_value, load_params_file,  # noqa: F401
+                               param, suggestion)
+from hcs_common.executors import (EXECUTOR, EXECUTORS, executor_kind, make_executor,  # noqa: F401
+                                  spin)
 
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
@@ -26,108 +37,227 @@ _TYPES = {
     'int': Parameter.Type.INTEGER,
     'bool': Parameter.Type.BOOL,
     'string': Parameter.Type.STRING,
-    'double_array': Parameter.Type.DOUBLE_ARRAY,
-    'int_array': Parameter.Type.INTEGER_ARRAY,
-    'string_array': Parameter.Type.STRING_ARRAY,
 }
+_WILDCARDS = ('/**', '**', '/*', '*')
 
 
 class ParameterConfigError(RuntimeError):
     pass
 
 
-@dataclass
-class ParamSpec:
-    name: str
-    kind: str  # one of _TYPES
-    description: str
-    min: float | None = None
-    max: float | None = None
-    read_only: bool = False
-    # used only when the params file does not set it; None = required in YAML
-    fallback: object = None
+def node_yaml(node) -> str:
+    """The YAML in config/ that holds a node's parameters."""
+    try:
+        return str(paths.config_dir() / f'{node.get_name()}.yaml')
+    except FileNotFoundError:
+        return f'config/{node.get_name()}.yaml'
 
 
-def _descriptor(spec: ParamSpec) -> ParameterDescriptor:
-    d = ParameterDescriptor(name=spec.name, type=_TYPES[spec.kind].value,
-                            description=spec.description, read_only=spec.read_only)
+def _descriptor(spec: Field) -> ParameterDescriptor:
+    kind = spec.kind_name
+    d = ParameterDescriptor(name=spec.name, type=_TYPES[kind].value,
+                            description=spec.description, read_only=not spec.dynamic)
     if spec.min is not None or spec.max is not None:
         lo = spec.min if spec.min is not None else -sys.float_info.max
         hi = spec.max if spec.max is not None else sys.float_info.max
-        if spec.kind == 'double':
+        if kind == 'double':
             d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)]
-        elif spec.kind == 'int':
-            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi), step=1)]
+        elif kind == 'int':
+            d.integer_range = [IntegerRange(from_value=int(lo), to_value=int(hi),
+                                            step=1 if hi > lo else 0)]
     return d
 
 
-def declare_parameters(node, specs: Iterable[ParamSpec]) -> dict:
-    """Declare typed, ranged parameters; their values must come from the YAML.
+# ---------------------------------------------------------------- where a value came from
+_process_argv: list[str] | None = None
+_nodes_in_process = 1
 
-    Raises ParameterConfigError naming every missing or invalid parameter."""
+
+def _ros_arguments(argv) -> tuple[list[str], list[tuple[str, str]]]:
+    """The --params-file paths and the `-p [node:]name:=value` targets (node, name) of
+    every --ros-args section."""
+    files, overrides = [], []
+    inside = False
+    it = iter(argv)
+    for a in it:
+        if a == '--ros-args':
+            inside = True
+        elif a == '--':
+            inside = False
+        elif inside and a == '--params-file':
+            files.append(next(it, ''))
+        elif inside and a in ('-p', '--param'):
+            target = next(it, '').partition(':=')[0]
+            node, _, name = target.rpartition(':')
+            overrides.append((node, name))
+    return files, overrides
+
+
+def _section_is_for(section: str, node) -> bool:
+    return section.lstrip('/') == node.get_name() or section == node.get_fully_qualified_name()
+
+
+def _origins(node, name: str) -> tuple[list[str], list[str]]:
+    """Where an override of `name` reaching `node` was given: (sections for this node
+    only, sections or arguments for every node of the process)."""
+    argv = _process_argv if _process_argv is not None else sys.argv
+    files, overrides = _ros_arguments(argv)
+    own, shared = [], []
+    for f in files:
+        try:
+            sections = load_params_file(f)
+        except ConfigError:
+            continue
+        for section, values in sections.items():
+            if name not in values:
+                continue
+            where = f'{f}: {section}.ros__parameters.{name}'
+            if _section_is_for(section, node):
+                own.append(where)
+            elif section in _WILDCARDS:
+                shared.append(where)
+    for target_node, target in overrides:
+        if target != name:
+            continue
+        if not target_node:
+            shared.append(f'-p {name}:=... on the command line')
+        elif target_node.lstrip('/') == node.get_name():
+            own.append(f'-p {target_node}:{name}:=... on the command line')
+    return own, shared
+
+
+def check_params_files(argv) -> None:
+    """Before rclpy.init: every --params-file must be a well-formed ROS params file
+    (hcs_common.config.load_params_file); ParameterConfigError naming the file if not."""
+    files, _ = _ros_arguments(argv)
+    for f in files:
+        try:
+            load_params_file(f)
+        except ConfigError as exc:
+            raise ParameterConfigError(str(exc)) from None
+
+
+# ---------------------------------------------------------------- declaring
+def declare_parameters(node, specs: Iterable[Field], *, extra_check=None, on_reject=None) -> dict:
+    """Declare typed, ranged parameters whose values must come from the YAML; return them.
+
+    Raises ParameterConfigError naming every missing, invalid or unknown parameter (an
+    override for this node that it does not declare: a misspelt key in its params-file
+    section or a `-p node:key`). Keys given to every node of the process (a `/**`
+    section, `-p key:=...`) are checked by check_shared_overrides once all nodes exist.
+    Then installs a ParameterGuard (node.parameter_guard) for updates at run time."""
+    specs = list(specs)
     values, missing, bad = {}, [], []
     for spec in specs:
         desc = _descriptor(spec)
         try:
-            p = node.declare_parameter(spec.name, _TYPES[spec.kind], desc)
+            p = node.declare_parameter(spec.name, _TYPES[spec.kind_name], desc)
         except Exception as exc:  # out-of-range or wrongly typed override
             bad.append(f'{spec.name}: {exc}')
             continue
-        value = p.value
-        if value is None:
-            if spec.fallback is None:
-                missing.append(spec.name)
-                continue
-            value = spec.fallback
-            node.set_parameters([Parameter(spec.name, _TYPES[spec.kind], value)])
-        problem = check_value(spec, value)
-        if problem:
-            bad.append(f'{spec.name}: {problem}')
+        if p.value is None:
+            missing.append(spec.name)
             continue
-        values[spec.name] = value
-    if missing or bad:
+        try:
+            values[spec.name] = check_value(p.value, spec)
+        except ConfigError as exc:
+            bad.append(f'{spec.name}: {exc.problem}')
+    unknown = []
+    node._hcs_shared_unknown = {}
+    declared = [s.name for s in specs]
+    for name in getattr(node, '_parameter_overrides', {}):
+        if name in declared or node.has_parameter(name):
+            continue
+        own, shared = _origins(node, name)
+        if own or not shared or _nodes_in_process == 1:
+            own = own + shared
+            where = '; '.join(own) or 'given to the node (parameter_overrides)'
+            unknown.append(f'{name}{suggestion(name, declared)} ({where})')
+        else:
+            node._hcs_shared_unknown[name] = shared
+    if missing or bad or unknown:
         parts = []
         if missing:
-            parts.append('missing from the params file: ' + ', '.join(missing))
+            parts.append(f'no value for {", ".join(missing)}: add under '
+                         f'`{node.get_name()}: ros__parameters:` in {node_yaml(node)}')
         if bad:
             parts.append('invalid: ' + '; '.join(bad))
+        if unknown:
+            parts.append('unknown parameter: ' + '; '.join(unknown))
         raise ParameterConfigError(f'{node.get_name()}: ' + ' | '.join(parts))
+    node.parameter_guard = ParameterGuard(node, specs, extra_check, on_reject)
     return values
 
 
-def check_value(spec: ParamSpec, value) -> str | None:
-    """Why `value` is not acceptable for `spec` (None when it is)."""
-    if spec.kind == 'double':
-        if not isinstance(value, (int, float)) or isinstance(value, bool):
-            return f'expected a number, got {value!r}'
-        if not math.isfinite(value):
-            return f'must be finite, got {value}'
-    if spec.kind in ('double', 'int'):
-        if spec.min is not None and value < spec.min:
-            return f'{value} is below the minimum {spec.min}'
-        if spec.max is not None and value > spec.max:
-            return f'{value} is above the maximum {spec.max}'
-    if spec.kind == 'double_array':
-        if any(not math.isfinite(v) for v in value):
-            return 'all elements must be finite'
-    return None
+def check_shared_overrides(nodes) -> None:
+    """A key given to every node of the process must be declared by at least one."""
+    nodes = list(nodes)
+    if not nodes:
+        return
+    for name, where in getattr(nodes[0], '_hcs_shared_unknown', {}).items():
+        if all(name in getattr(n, '_hcs_shared_unknown', {}) for n in nodes):
+            names = ', '.join(n.get_name() for n in nodes)
+            raise ParameterConfigError(f'unknown parameter {name} ({"; ".join(where)}): no node of '
+                                       f'this process ({names}) declares it')
 
 
-def finite_guard(specs: Iterable[ParamSpec]) -> Callable:
-    """An on-set-parameters callback rejecting NaN/inf and out-of-range values
-    (rclpy's range check lets NaN through)."""
-    by_name = {s.name: s for s in specs}
+class ParameterGuard:
+    """Checks every parameter update against the node's Fields (and `extra_check`, a
+    function of the parameter list returning a problem or None): a read-only parameter,
+    a value of the wrong type, out of range, non-finite (rclpy's range check lets NaN
+    through) or not among the choices is refused with successful=false and the reason.
+    Every refusal (whoever refuses it: this check runs as a pre-set callback, before
+    rclpy's own descriptor checks) is counted, logged and reported by `counters()`;
+    `on_reject(params, reason)` runs after each."""
 
-    def _cb(params):
-        for p in params:
-            spec = by_name.get(p.name)
+    def __init__(self, node, specs: Iterable[Field], extra_check=None, on_reject=None):
+        self._node = node
+        self._by_name = {s.name: s for s in specs}
+        self._extra_check = extra_check
+        self._on_reject = on_reject
+        self.rejected = 0
+        self.last_reason = ''
+        node.add_pre_set_parameters_callback(self._count)
+        node.add_on_set_parameters_callback(self._validate)
+
+    def problem(self, params) -> str | None:
+        for prm in params:
+            spec = self._by_name.get(prm.name)
             if spec is None:
-                continue
-            problem = check_value(spec, p.value)
-            if problem:
-                return SetParametersResult(successful=False, reason=f'{p.name}: {problem}')
-        return SetParametersResult(successful=True)
-    return _cb
+                continue  # e.g. use_sim_time: not ours to judge
+            if not spec.dynamic:
+                return f'{prm.name}: read-only (set at start from {node_yaml(self._node)})'
+            try:
+                check_value(prm.value, spec)
+            except ConfigError as exc:
+                return f'{prm.name}: {exc.problem}'
+        if self._extra_check is not None:
+            return self._extra_check(params)
+        return None
+
+    def _count(self, params):
+        reason = self.problem(params)
+        if reason:
+            self.rejected += 1
+            self.last_reason = reason
+            self._node.get_logger().warning(f'parameter update rejected: {reason}')
+            if self._on_reject is not None:
+                self._on_reject(params, reason)
+        return params
+
+    def _validate(self, params) -> SetParametersResult:
+        reason = self.problem(params)
+        return SetParametersResult(successful=reason is None, reason=reason or '')
+
+    def counters(self) -> dict:
+        return {'parameter_updates_rejected': self.rejected,
+                'last_parameter_rejection': self.last_reason or 'none'}
+
+
+def parameter_counters(node) -> dict:
+    """The node's parameter-update refusals for its /diagnostics."""
+    guard = getattr(node, 'parameter_guard', None)
+    return guard.counters() if guard is not None else {}
 
 
 def now_msg(node):
@@ -174,7 +304,7 @@ def apply_realtime(nodes) -> str | None:
     SCHED_FIFO priority (hcs_common.realtime). Each such node gets `realtime_status` for
     its /diagnostics. Nodes without it (tuner, recorder) stay time-shared. The
     process's start-up heap is frozen out of the cyclic collector (realtime.freeze_heap:
-    a full collection would otherwise stall the loop for ~16 ms)."""
+    a full collection of it would stall the loop)."""
     from hcs_common.realtime import apply_to_process, freeze_heap
     rt = [n for n in nodes if getattr(n, 'realtime_priority', None) is not None]
     if not rt:
@@ -188,84 +318,63 @@ def apply_realtime(nodes) -> str | None:
     return status
 
 
-EXECUTORS = ('events', 'single')
-EXECUTOR_PARAM = ParamSpec(
-    'executor', 'string',
-    'events: rclpy.experimental.EventsExecutor (about half the CPU per callback of the '
-    'default executor, measured on the controller: 68 -> 33-40 % of a core) | single: '
-    'rclpy SingleThreadedExecutor', read_only=True)
+def configuration_error(exc) -> int:
+    """Print one line for a configuration error; the exit code 2."""
+    print(f'[hcs] configuration error: {exc}', file=sys.stderr, flush=True)
+    return 2
 
 
-def executor_kind(nodes) -> str:
-    """The executor the nodes' `executor` parameters name ('single' when none declares
-    one); nodes sharing a process must agree."""
-    declared = [getattr(n, 'p', None) or getattr(n, 'params', None) or {} for n in nodes]
-    kinds = {d['executor'] for d in declared if 'executor' in d}
-    bad = kinds - set(EXECUTORS)
-    if bad:
-        raise ValueError(f'parameter executor: {", ".join(sorted(bad))} is not one of {", ".join(EXECUTORS)}')
-    if len(kinds) > 1:
-        raise ValueError(f'parameter executor: nodes in one process name {" and ".join(sorted(kinds))}')
-    return kinds.pop() if kinds else 'single'
+CONFIG_ERRORS = (ParameterConfigError, ValueError, FileNotFoundError)
 
 
-def make_executor(kind: str):
-    """The executor. A SIGINT that shuts rclpy down half-way through
-    rclpy.executors.Executor.__init__ (its guard conditions need a valid context)
-    leaves an object without `_sigint_gc`, whose __del__ then prints an
-    AttributeError traceback at exit; the attribute is set before __init__ runs."""
-    if kind == 'events':
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor()   # a C++ object: nothing half-built is left behind
-    executor = SingleThreadedExecutor.__new__(SingleThreadedExecutor)
-    executor._sigint_gc = None
-    try:
-        executor.__init__()
-    except Exception:
-        if rclpy.ok():
-            raise
-        # a shut-down context has no handle (TypeError) or is invalid (RCLError)
-        raise ExternalShutdownException() from None
-    return executor
+def init(args=None, nodes: int = 1) -> None:
+    """rclpy.init after the --params-file files passed the strict check
+    (check_params_files; raises ParameterConfigError). The argv is kept so that
+    declare_parameters can name the file an unknown key came from; `nodes` is how many
+    nodes the process will run (with one, a key for every node is that node's)."""
+    global _process_argv, _nodes_in_process
+    argv = list(sys.argv if args is None else args)
+    check_params_files(argv)
+    _process_argv, _nodes_in_process = argv, nodes
+    rclpy.init(args=argv)
 
 
 def run_nodes(factories: list[Callable[[], object]], args=None) -> int:
-    """rclpy.init, build the nodes, spin them on one executor (their `executor`
-    parameter), shut down cleanly.
+    """Check the params files, rclpy.init, build the nodes, spin them on one executor
+    (their `executor` parameter), shut down cleanly.
 
     SIGINT/SIGTERM end the spin without a traceback, also when they come while the
-    nodes are still being built. A ParameterConfigError or a config error raised by a
-    factory prints one clear line and returns 2."""
+    nodes are still being built. A malformed params file, a missing, invalid or unknown
+    parameter, or a config error raised by a factory prints one clear line and returns 2."""
     from hcs_common.realtime import apply_to_process, startup_priority
-    early = startup_priority(sys.argv if args is None else args)
+    argv = list(sys.argv if args is None else args)
+    try:
+        check_params_files(argv)
+    except ParameterConfigError as exc:
+        return configuration_error(exc)
+    early = startup_priority(argv)
     if early:
         # before the first node creates the DDS participant, whose threads inherit it
         # (realtime.py); apply_realtime below sets the final policy and reports it
         apply_to_process(early)
-    rclpy.init(args=args)
+    init(argv, len(factories))
     nodes = []
     rc = 0
     try:
         try:
             for make in factories:
                 nodes.append(make())
+            check_shared_overrides(nodes)
             kind = executor_kind(nodes)
-        except (ParameterConfigError, ValueError, FileNotFoundError) as exc:
-            print(f'[hcs] configuration error: {exc}', file=sys.stderr, flush=True)
-            return 2
+        except CONFIG_ERRORS as exc:
+            return configuration_error(exc)
         if not rclpy.ok():
             return rc   # SIGINT landed while the nodes were built: its handler shut rclpy down
         apply_realtime(nodes)
         executor = make_executor(kind)
         for n in nodes:
             executor.add_node(n)
-        if kind == 'events':
-            # EventsExecutor.spin() of Jazzy rclpy 7.1.5 runs no timers and does not
-            # return on shutdown; spin_once in a loop does both (as the recorder does)
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
-        else:
-            executor.spin()
+        spin(executor, kind)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RCLError:

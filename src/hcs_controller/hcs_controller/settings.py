@@ -8,116 +8,108 @@ ROS shell (loop rate, watchdogs, fault limits). ROS-free.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
-from hcs_common.config import ConfigError, Field, Schema, load_yaml
 from hcs_common import paths
+from hcs_common.config import ConfigError, Field, Schema, load_params_file, param
+from hcs_common.executors import EXECUTOR
+from hcs_controller.feedforward import SOURCES as FF_SOURCES
+from hcs_controller.pid import ANTIWINDUP_STRATEGIES, DERIVATIVE_SOURCES
 
 NODE_NAME = 'controller'
-ANTIWINDUP = ('none', 'back_calculation', 'conditional_integration')
-DERIVATIVE_ON = ('error', 'measurement')
-TRIGGERS = ('measurement', 'timer')
-FF_SOURCES = ('mru', 'deck_range')
+TRIGGERS = ('measurement', 'timer')  # the loop timing of nodes/controller_node.py
 
 
-@dataclass(frozen=True)
-class Setting:
-    name: str
-    kind: str                # 'double' | 'int' | 'bool' | 'string'
-    doc: str
-    min: float | None = None
-    max: float | None = None
-    choices: tuple | None = None
-    dynamic: bool = False    # may change at run time (else read-only parameter)
-    scope: str = 'law'       # 'law' (HeaveControlLaw) or 'node' (ROS shell only)
-    min_exclusive: bool = False
+def setting(name: str, kind: str, doc: str, min: float | None = None, max: float | None = None,
+            scope: str = 'law', **kw) -> Field:
+    """One row of the table: a parameter Field; scope 'law' (HeaveControlLaw) or 'node'
+    (ROS shell only); dynamic = may change at run time (else read-only)."""
+    return param(name, kind, doc, min, max, scope=scope, **kw)
 
 
-SETTINGS: tuple[Setting, ...] = (
+SETTINGS: tuple[Field, ...] = (
     # --- PID of eq. (15), parallel form (the standard form converts: ki = kp/t_i, kd = kp*t_d)
-    Setting('kp', 'double', 'proportional gain [spool per m/s of velocity error]', 0.0, 50.0, dynamic=True),
-    Setting('ki', 'double', 'integral gain [spool per m of integrated velocity error]', 0.0, 500.0, dynamic=True),
-    Setting('kd', 'double', 'derivative gain [spool per m/s^2]', 0.0, 5.0, dynamic=True),
-    Setting('kd_rope_length_ref_m', 'double',
+    setting('kp', 'double', 'proportional gain [spool per m/s of velocity error]', 0.0, 50.0, dynamic=True),
+    setting('ki', 'double', 'integral gain [spool per m of integrated velocity error]', 0.0, 500.0, dynamic=True),
+    setting('kd', 'double', 'derivative gain [spool per m/s^2]', 0.0, 5.0, dynamic=True),
+    setting('kd_rope_length_ref_m', 'double',
             'schedule kd with the rope length: kd_active = kd * L / this (clipped to x0.25..x4); '
             'the rope mode w0^2 = EA/(L m) falls with L, so kd ~ L keeps its damping; 0 = off [m]',
             0.0, 10000.0),
-    Setting('antiwindup', 'string', 'anti-windup strategy (control_toolbox names)', choices=ANTIWINDUP),
-    Setting('tracking_time_constant_s', 'double',
+    setting('antiwindup', 'string', 'anti-windup strategy (control_toolbox names)', choices=ANTIWINDUP_STRATEGIES),
+    setting('tracking_time_constant_s', 'double',
             'back-calculation tracking time constant; 0 = control_toolbox default (kp/ki or sqrt(kd/ki))',
             0.0, 100.0),
-    Setting('i_clamp_min', 'double', 'lower clamp of the integral state [spool]', -10.0, 0.0),
-    Setting('i_clamp_max', 'double', 'upper clamp of the integral state [spool]', 0.0, 10.0),
-    Setting('error_deadband_mps', 'double', '|error| at or below this does not integrate [m/s]', 0.0, 1.0),
-    Setting('derivative_on', 'string', "derivative of the 'error' or of the 'measurement' (no setpoint kick)",
-            choices=DERIVATIVE_ON),
-    Setting('derivative_filter_tc_s', 'double', 'first-order derivative filter time constant; 0 = none [s]',
+    setting('i_clamp_min', 'double', 'lower clamp of the integral state [spool]', -10.0, 0.0),
+    setting('i_clamp_max', 'double', 'upper clamp of the integral state [spool]', 0.0, 10.0),
+    setting('error_deadband_mps', 'double', '|error| at or below this does not integrate [m/s]', 0.0, 1.0),
+    setting('derivative_on', 'string', "derivative of the 'error' or of the 'measurement' (no setpoint kick)",
+            choices=DERIVATIVE_SOURCES),
+    setting('derivative_filter_tc_s', 'double', 'first-order derivative filter time constant; 0 = none [s]',
             0.0, 1.0),
     # --- output
-    Setting('output_limit', 'double', 'maximum |spool command| (1 = full spool opening)', 0.0, 1.0,
+    setting('output_limit', 'double', 'maximum |spool command| (1 = full spool opening)', 0.0, 1.0,
             min_exclusive=True),
-    Setting('max_output_step', 'double',
+    setting('max_output_step', 'double',
             'maximum change of the spool command per control period (rate limit; HOLD/FAULT/STOP '
             'still cut to 0 at once)', 0.0, 2.0, dynamic=True, min_exclusive=True),
     # --- setpoint
-    Setting('setpoint_mps', 'double',
+    setting('setpoint_mps', 'double',
             'desired payload velocity relative to the target deck (lowering < 0) [m/s]', -3.0, 3.0,
             dynamic=True),
-    Setting('setpoint_ramp_mps2', 'double', 'setpoint rate limit [m/s^2]', 0.0, 100.0, dynamic=True,
+    setting('setpoint_ramp_mps2', 'double', 'setpoint rate limit [m/s^2]', 0.0, 100.0, dynamic=True,
             min_exclusive=True),
-    Setting('setpoint_filter_tc_s', 'double',
+    setting('setpoint_filter_tc_s', 'double',
             'first-order filter after the setpoint rate limit (rounds the ramp corners); 0 = none [s]',
             0.0, 10.0),
     # --- feedforward of the crane tip vertical velocity (MRU)
-    Setting('feedforward_enabled', 'bool', 'add u_ff = -gain * vz_tip / K (feedforward.py)', dynamic=True),
-    Setting('feedforward_gain', 'double', 'share of the crane-tip velocity fed forward', 0.0, 2.0,
+    setting('feedforward_enabled', 'bool', 'add u_ff = -gain * vz_tip / K (feedforward.py)', dynamic=True),
+    setting('feedforward_gain', 'double', 'share of the crane-tip velocity fed forward', 0.0, 2.0,
             dynamic=True),
-    Setting('feedforward_source', 'string',
+    setting('feedforward_source', 'string',
             "'mru': crane-tip vz from the MRU rates (eq. 4-5); 'deck_range': tip-to-deck rate from "
             "the boom-tip range sensor (also sees the target deck), MRU where it is not valid",
             choices=FF_SOURCES),
-    Setting('feedforward_filter_tc_s', 'double', 'low-pass on the feedforward; 0 = none [s]', 0.0, 1.0),
-    Setting('ff_lever_arm_x_m', 'double', 'crane tip x from the MRU reference point, vessel frame [m]',
+    setting('feedforward_filter_tc_s', 'double', 'low-pass on the feedforward; 0 = none [s]', 0.0, 1.0),
+    setting('ff_lever_arm_x_m', 'double', 'crane tip x from the MRU reference point, vessel frame [m]',
             -300.0, 300.0),
-    Setting('ff_lever_arm_y_m', 'double', 'crane tip y from the MRU reference point, vessel frame [m]',
+    setting('ff_lever_arm_y_m', 'double', 'crane tip y from the MRU reference point, vessel frame [m]',
             -300.0, 300.0),
-    Setting('rope_speed_gain_mps', 'double',
+    setting('rope_speed_gain_mps', 'double',
             'K: rope speed per unit of the law command (u_ff = -v/K, open loop u = r/K); with the '
             'valve map (spool_*_speed_mps) the loop gain both ways, else the spool-to-rope-speed gain [m/s]',
             0.0, 20.0,
             min_exclusive=True),
-    Setting('spool_hoist_speed_mps', 'double',
+    setting('spool_hoist_speed_mps', 'double',
             'rope speed at full spool opening hoisting (valve_gain.py: a hoisting command u opens the '
             'spool to u K / this, so the loop gain is K both ways); 0 = rope_speed_gain_mps [m/s]', 0.0, 20.0),
-    Setting('spool_payout_speed_mps', 'double',
+    setting('spool_payout_speed_mps', 'double',
             'rope speed at full spool opening paying out (the balance valve and the load pressure '
             'make it larger than hoisting); 0 = rope_speed_gain_mps [m/s]', 0.0, 20.0),
-    Setting('open_loop', 'bool',
+    setting('open_loop', 'bool',
             'uncompensated baseline: in COMPENSATING pay out at setpoint/K open loop, no feedback'),
     # --- ROS shell only
-    Setting('loop_rate_hz', 'double', 'control loop rate on the steady clock [Hz]', 10.0, 2000.0, scope='node'),
-    Setting('trigger', 'string',
+    setting('loop_rate_hz', 'double', 'control loop rate on the steady clock [Hz]', 10.0, 2000.0, scope='node'),
+    setting('trigger', 'string',
             "'measurement': step when a WinchState arrives (timer catches missed periods); "
             "'timer': step on the steady timer only", choices=TRIGGERS, scope='node'),
-    Setting('watchdog_periods', 'double', 'input timeout in control periods (when *_timeout_s = 0)',
+    setting('watchdog_periods', 'double', 'input timeout in control periods (when *_timeout_s = 0)',
             1.0, 1000.0, scope='node'),
-    Setting('mru_timeout_s', 'double', 'MRU input timeout; 0 = watchdog_periods / loop_rate_hz [s]',
+    setting('mru_timeout_s', 'double', 'MRU input timeout; 0 = watchdog_periods / loop_rate_hz [s]',
             0.0, 10.0, scope='node'),
-    Setting('sensor_timeout_s', 'double', 'winch sensor input timeout; 0 = watchdog_periods / loop_rate_hz [s]',
+    setting('sensor_timeout_s', 'double', 'winch sensor input timeout; 0 = watchdog_periods / loop_rate_hz [s]',
             0.0, 10.0, scope='node'),
-    Setting('rope_length_min_m', 'double', 'FAULT below this rope length [m]', 0.0, 10000.0, scope='node'),
-    Setting('rope_length_max_m', 'double', 'FAULT above this rope length [m]', 0.0, 10000.0, scope='node'),
-    Setting('rope_speed_max_mps', 'double', 'FAULT above this |rope speed| [m/s]', 0.0, 100.0, scope='node'),
-    Setting('load_pressure_max_pa', 'double', 'FAULT above this |load pressure| [Pa]', 0.0, 1e9, scope='node'),
-    Setting('supply_pressure_max_pa', 'double', 'FAULT above this supply pressure [Pa]', 0.0, 1e9, scope='node'),
-    Setting('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0, scope='node'),
-    Setting('realtime_priority', 'int', 'SCHED_FIFO priority of the process (hcs_common.realtime); '
+    setting('rope_length_min_m', 'double', 'FAULT below this rope length [m]', 0.0, 10000.0, scope='node'),
+    setting('rope_length_max_m', 'double', 'FAULT above this rope length [m]', 0.0, 10000.0, scope='node'),
+    setting('rope_speed_max_mps', 'double', 'FAULT above this |rope speed| [m/s]', 0.0, 100.0, scope='node'),
+    setting('load_pressure_max_pa', 'double', 'FAULT above this |load pressure| [Pa]', 0.0, 1e9, scope='node'),
+    setting('supply_pressure_max_pa', 'double', 'FAULT above this supply pressure [Pa]', 0.0, 1e9, scope='node'),
+    setting('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0, scope='node'),
+    setting('realtime_priority', 'int', 'SCHED_FIFO priority of the process (hcs_common.realtime); '
             '0 = time-shared', 0, 99, scope='node'),
-    Setting('executor', 'string', 'events: rclpy EventsExecutor (lower CPU per callback) | single: '
-            'SingleThreadedExecutor (hcs_common.ros_helpers.run_nodes)', choices=('events', 'single'),
-            scope='node'),
+    dataclasses.replace(EXECUTOR, scope='node'),
 )
 
 BY_NAME = {s.name: s for s in SETTINGS}
@@ -125,30 +117,9 @@ LAW_KEYS = tuple(s.name for s in SETTINGS if s.scope == 'law')
 NODE_KEYS = tuple(s.name for s in SETTINGS if s.scope == 'node')
 GAIN_KEYS = ('kp', 'ki', 'kd')
 
-_PY = {'double': float, 'int': int, 'bool': bool, 'string': str}
-
-
-def _field(s: Setting) -> Field:
-    return Field(_PY[s.kind], min=s.min, max=s.max, choices=s.choices,
-                 min_exclusive=s.min_exclusive, doc=s.doc)
-
-
 def schema(keys=None) -> Schema:
     keys = tuple(BY_NAME) if keys is None else tuple(keys)
-    return Schema({k: _field(BY_NAME[k]) for k in keys})
-
-
-def check(name: str, value) -> str | None:
-    """Why `value` is not acceptable for setting `name` (None when it is)."""
-    s = BY_NAME.get(name)
-    if s is None:
-        return f'unknown setting {name!r}'
-    try:
-        from hcs_common.config import check_value
-        check_value(value, _field(s), None, name)
-    except ConfigError as exc:
-        return exc.problem
-    return None
+    return Schema({k: BY_NAME[k] for k in keys})
 
 
 def default_yaml_path() -> Path:
@@ -158,15 +129,14 @@ def default_yaml_path() -> Path:
 def load_parameters(path: str | Path | None = None, node_name: str = NODE_NAME) -> dict:
     """The `ros__parameters` of `node_name` in a ROS params file, validated (all keys)."""
     path = Path(path) if path is not None else default_yaml_path()
-    data = load_yaml(path)
-    section = None
+    sections = load_params_file(path)
+    params = None
     for key in (node_name, f'/{node_name}', '/**', '**'):
-        if key in data:
-            section = data[key]
+        if key in sections:
+            params = dict(sections[key])
             break
-    if not isinstance(section, dict) or 'ros__parameters' not in section:
+    if params is None:
         raise ConfigError(path, f'{node_name}.ros__parameters', 'missing section')
-    params = dict(section['ros__parameters'])
     params.pop('use_sim_time', None)
     out = schema().validate(params, path, f'{node_name}.ros__parameters')
     _check_consistency(out, path)

@@ -28,7 +28,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from hcs_common.config import ConfigError
+from hcs_common.config import ConfigError, Field, check_value
 
 Objective = Callable[[np.ndarray], np.ndarray]
 
@@ -154,28 +154,15 @@ class GAResult:
 
 
 def check_int(value, key: str, source: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ConfigError(source, key, f'expected an integer, got {value!r}')
-    if value < minimum:
-        raise ConfigError(source, key, f'must be >= {minimum}, got {value}')
-    return int(value)
+    """An integer >= minimum: hcs_common.config.check_value with an int Field."""
+    return check_value(value, Field(int, min=minimum), source, key)
 
 
 def check_float(value, key: str, source: str, lo: float | None = None, hi: float | None = None,
                 lo_exclusive: bool = False, hi_exclusive: bool = False) -> float:
-    if isinstance(value, bool):
-        raise ConfigError(source, key, f'expected a number, got {value!r}')
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(source, key, f'expected a number, got {value!r}') from None
-    if not math.isfinite(v):
-        raise ConfigError(source, key, f'must be finite, got {v}')
-    if lo is not None and (v < lo or (lo_exclusive and v <= lo)):
-        raise ConfigError(source, key, f'must be {">" if lo_exclusive else ">="} {lo}, got {v}')
-    if hi is not None and (v > hi or (hi_exclusive and v >= hi)):
-        raise ConfigError(source, key, f'must be {"<" if hi_exclusive else "<="} {hi}, got {v}')
-    return v
+    """A finite number in [lo, hi] (or the open ends): config.check_value with a float Field."""
+    return check_value(value, Field(float, min=lo, max=hi, min_exclusive=lo_exclusive,
+                                    max_exclusive=hi_exclusive), source, key)
 
 
 class GeneticAlgorithm:

@@ -26,81 +26,81 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy, HistoryPolicy
 
-from hcs_common.ros_helpers import (OK, WARN, ERROR, DiagnosticsPublisher, ParamSpec,
-                                    declare_parameters, diag_status, finite_guard, now_msg, run_nodes)
+from hcs_common.ros_helpers import (OK, WARN, ERROR, DiagnosticsPublisher, declare_parameters,
+                                    diag_status, now_msg, param, parameter_counters, run_nodes)
 from hcs_msgs.msg import ControllerStatus, MruMotion, TuningReport, WinchState
 
 from hcs_ga_tuner.backoff import Backoff
 from hcs_ga_tuner.objective import AcceptanceLimits, ObjectiveWeights
-from hcs_ga_tuner.online import OnlineTuner, TunerConfig
+from hcs_ga_tuner.online import ALGORITHMS, OnlineTuner, TunerConfig
 from hcs_ga_tuner.sea_state import SeaStateEstimator
 
 NODE_NAME = 'tuner'
 
 SPECS = [
-    ParamSpec('scenario', 'string', 'base scenario of the model (vessel, payload, rope, setpoint); '
-              'its sea is replaced by the estimated one'),
-    ParamSpec('controller_node', 'string', 'node whose kp, ki, kd are tuned'),
-    ParamSpec('controller_params_file', 'string', "law settings of the model; '' = config/controller.yaml"),
-    ParamSpec('algorithm', 'string', "'improved' (section 4.2.2) or 'traditional'"),
-    ParamSpec('population_size', 'int', 'GA population size n', 2, 1000),
-    ParamSpec('generations_per_run', 'int', 'generations per GA run (a new run starts on a sea change)', 1, 10000),
-    ParamSpec('seed', 'int', 'GA seed (numpy Generator)', 0, 2 ** 31 - 1),
-    ParamSpec('kp_min', 'double', 'lower bound of kp', 0.0, 50.0),
-    ParamSpec('kp_max', 'double', 'upper bound of kp', 0.0, 50.0),
-    ParamSpec('ki_min', 'double', 'lower bound of ki', 0.0, 500.0),
-    ParamSpec('ki_max', 'double', 'upper bound of ki', 0.0, 500.0),
-    ParamSpec('kd_min', 'double', 'lower bound of kd', 0.0, 5.0),
-    ParamSpec('kd_max', 'double', 'upper bound of kd', 0.0, 5.0),
-    ParamSpec('mutation_max', 'double', 'A of eq. (18)', 0.0, 1.0),
-    ParamSpec('mutation_control', 'double', 'delta of eq. (18), < 1 and <= A', 0.0, 1.0),
-    ParamSpec('mutation_scale', 'double', 'Gaussian mutation step, fraction of the gene range', 0.0, 1.0),
-    ParamSpec('selection_quantile', 'double', 'fitness transform quantile q (selection pressure)', 0.0, 1.0),
-    ParamSpec('crossover_rate', 'double', 'traditional GA crossover probability', 0.0, 1.0),
-    ParamSpec('mutation_rate', 'double', 'traditional GA per-gene uniform mutation probability', 0.0, 1.0),
-    ParamSpec('weight_abs_error', 'double', 'objective weight of mean |e| [per m/s]', 0.0, 1e6),
-    ParamSpec('weight_abs_error_rate', 'double', 'objective weight of mean |de/dt| [per m/s^2]', 0.0, 1e6),
-    ParamSpec('weight_iae', 'double', 'objective weight of IAE [per m]', 0.0, 1e6),
-    ParamSpec('weight_overshoot', 'double', 'objective weight of the overshoot IAE penalty [per m]', 0.0, 1e6),
-    ParamSpec('horizon_s', 'double', 'simulated horizon of one evaluation [s]', 1.0, 600.0),
-    ParamSpec('model_control_dt_s', 'double', 'control period of the model [s]', 0.0005, 0.1),
-    ParamSpec('model_seed', 'int', 'seed of the model (sensor noise, random sea part)', 0, 2 ** 31 - 1),
-    ParamSpec('model_delay_s', 'double', 'command transport delay in the model (whole control periods) [s]',
-              0.0, 1.0),
-    ParamSpec('infeasible_penalty', 'double', 'objective x (1 + this) for candidates failing acceptance', 0.0, 1e6),
-    ParamSpec('violation_penalty', 'double', 'plus this x the graded violation V for candidates failing '
-              'acceptance [units of J]', 0.0, 1e6),
-    ParamSpec('improvement_margin', 'double', 'relative improvement over the active gains needed to push',
-              0.0, 0.99),
-    ParamSpec('max_overshoot', 'double', 'acceptance: overshoot fraction on the model (paper: < 2 %)', 0.0, 1.0),
-    ParamSpec('max_saturation_fraction', 'double', 'acceptance: share of the window with |u| >= 0.999',
-              0.0, 1.0),
-    ParamSpec('growth_limit', 'double', 'acceptance: RMS error last/second quarter (stability)', 1.0, 100.0),
-    ParamSpec('growth_floor_mps', 'double',
-              'acceptance: an RMS error below this in the last quarter is not growth', 0.0, 1.0),
-    ParamSpec('sea_window_s', 'double', 'sliding window of the sea-state estimate [s]', 1.0, 3600.0),
-    ParamSpec('sea_min_window_s', 'double', 'data needed before the first estimate [s]', 1.0, 3600.0),
-    ParamSpec('sea_min_freq_radps', 'double', 'lowest wave frequency considered [rad/s]', 0.01, 10.0),
-    ParamSpec('sea_max_freq_radps', 'double', 'highest wave frequency considered [rad/s]', 0.02, 30.0),
-    ParamSpec('sea_change_freq_fraction', 'double', 'relative frequency change that rebuilds the model',
-              0.001, 10.0),
-    ParamSpec('sea_change_amplitude_fraction', 'double', 'relative amplitude change that rebuilds the model',
-              0.001, 10.0),
-    ParamSpec('rerun_period_s', 'double', 'start a new GA run this long after one ended; 0 = never', 0.0, 1e6),
-    ParamSpec('push_only_when_compensating', 'bool', 'push gains only while the controller is COMPENSATING'),
-    ParamSpec('service_timeout_s', 'double', 'wait for the parameter service answer [s]', 0.01, 60.0),
-    ParamSpec('confirm_timeout_s', 'double', 'wait for the controller status to show the new gains [s]',
-              0.01, 60.0),
-    ParamSpec('retry_backoff_initial_s', 'double', 'first retry delay after a failed push [s]', 0.01, 600.0),
-    ParamSpec('retry_backoff_max_s', 'double', 'retry delay cap (doubling) [s]', 0.01, 3600.0),
-    ParamSpec('report_idle_period_s', 'double', 'heartbeat report period while no GA runs [s]', 0.05, 60.0),
-    ParamSpec('generation_pause_s', 'double', 'minimum sleep between generations [s]', 0.0, 60.0),
-    ParamSpec('max_cpu_fraction', 'double', 'duty cycle of the GA worker: after a generation of w s it '
-              'sleeps w * (1/f - 1), leaving CPU to the real-time processes', 0.01, 1.0),
-    ParamSpec('worker_nice', 'int', 'nice increment of the GA worker thread', 0, 19),
-    ParamSpec('worker_sched_idle', 'bool', 'run the GA worker thread under SCHED_IDLE (only on otherwise '
-              'idle CPU time; Linux)'),
-    ParamSpec('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0),
+    param('scenario', 'string', 'base scenario of the model (vessel, payload, rope, setpoint); '
+          'its sea is replaced by the estimated one'),
+    param('controller_node', 'string', 'node whose kp, ki, kd are tuned'),
+    param('controller_params_file', 'string', "law settings of the model; '' = config/controller.yaml"),
+    param('algorithm', 'string', "'improved' (section 4.2.2) or 'traditional'", choices=ALGORITHMS),
+    param('population_size', 'int', 'GA population size n', 2, 1000),
+    param('generations_per_run', 'int', 'generations per GA run (a new run starts on a sea change)', 1, 10000),
+    param('seed', 'int', 'GA seed (numpy Generator)', 0, 2 ** 31 - 1),
+    param('kp_min', 'double', 'lower bound of kp', 0.0, 50.0),
+    param('kp_max', 'double', 'upper bound of kp', 0.0, 50.0),
+    param('ki_min', 'double', 'lower bound of ki', 0.0, 500.0),
+    param('ki_max', 'double', 'upper bound of ki', 0.0, 500.0),
+    param('kd_min', 'double', 'lower bound of kd', 0.0, 5.0),
+    param('kd_max', 'double', 'upper bound of kd', 0.0, 5.0),
+    param('mutation_max', 'double', 'A of eq. (18)', 0.0, 1.0),
+    param('mutation_control', 'double', 'delta of eq. (18), < 1 and <= A', 0.0, 1.0),
+    param('mutation_scale', 'double', 'Gaussian mutation step, fraction of the gene range', 0.0, 1.0),
+    param('selection_quantile', 'double', 'fitness transform quantile q (selection pressure)', 0.0, 1.0),
+    param('crossover_rate', 'double', 'traditional GA crossover probability', 0.0, 1.0),
+    param('mutation_rate', 'double', 'traditional GA per-gene uniform mutation probability', 0.0, 1.0),
+    param('weight_abs_error', 'double', 'objective weight of mean |e| [per m/s]', 0.0, 1e6),
+    param('weight_abs_error_rate', 'double', 'objective weight of mean |de/dt| [per m/s^2]', 0.0, 1e6),
+    param('weight_iae', 'double', 'objective weight of IAE [per m]', 0.0, 1e6),
+    param('weight_overshoot', 'double', 'objective weight of the overshoot IAE penalty [per m]', 0.0, 1e6),
+    param('horizon_s', 'double', 'simulated horizon of one evaluation [s]', 1.0, 600.0),
+    param('model_control_dt_s', 'double', 'control period of the model [s]', 0.0005, 0.1),
+    param('model_seed', 'int', 'seed of the model (sensor noise, random sea part)', 0, 2 ** 31 - 1),
+    param('model_delay_s', 'double', 'command transport delay in the model (whole control periods) [s]',
+          0.0, 1.0),
+    param('infeasible_penalty', 'double', 'objective x (1 + this) for candidates failing acceptance', 0.0, 1e6),
+    param('violation_penalty', 'double', 'plus this x the graded violation V for candidates failing '
+          'acceptance [units of J]', 0.0, 1e6),
+    param('improvement_margin', 'double', 'relative improvement over the active gains needed to push',
+          0.0, 0.99),
+    param('max_overshoot', 'double', 'acceptance: overshoot fraction on the model (paper: < 2 %)', 0.0, 1.0),
+    param('max_saturation_fraction', 'double', 'acceptance: share of the window with |u| >= 0.999',
+          0.0, 1.0),
+    param('growth_limit', 'double', 'acceptance: RMS error last/second quarter (stability)', 1.0, 100.0),
+    param('growth_floor_mps', 'double',
+          'acceptance: an RMS error below this in the last quarter is not growth', 0.0, 1.0),
+    param('sea_window_s', 'double', 'sliding window of the sea-state estimate [s]', 1.0, 3600.0),
+    param('sea_min_window_s', 'double', 'data needed before the first estimate [s]', 1.0, 3600.0),
+    param('sea_min_freq_radps', 'double', 'lowest wave frequency considered [rad/s]', 0.01, 10.0),
+    param('sea_max_freq_radps', 'double', 'highest wave frequency considered [rad/s]', 0.02, 30.0),
+    param('sea_change_freq_fraction', 'double', 'relative frequency change that rebuilds the model',
+          0.001, 10.0),
+    param('sea_change_amplitude_fraction', 'double', 'relative amplitude change that rebuilds the model',
+          0.001, 10.0),
+    param('rerun_period_s', 'double', 'start a new GA run this long after one ended; 0 = never', 0.0, 1e6),
+    param('push_only_when_compensating', 'bool', 'push gains only while the controller is COMPENSATING'),
+    param('service_timeout_s', 'double', 'wait for the parameter service answer [s]', 0.01, 60.0),
+    param('confirm_timeout_s', 'double', 'wait for the controller status to show the new gains [s]',
+          0.01, 60.0),
+    param('retry_backoff_initial_s', 'double', 'first retry delay after a failed push [s]', 0.01, 600.0),
+    param('retry_backoff_max_s', 'double', 'retry delay cap (doubling) [s]', 0.01, 3600.0),
+    param('report_idle_period_s', 'double', 'heartbeat report period while no GA runs [s]', 0.05, 60.0),
+    param('generation_pause_s', 'double', 'minimum sleep between generations [s]', 0.0, 60.0),
+    param('max_cpu_fraction', 'double', 'duty cycle of the GA worker: after a generation of w s it '
+          'sleeps w * (1/f - 1), leaving CPU to the real-time processes', 0.01, 1.0),
+    param('worker_nice', 'int', 'nice increment of the GA worker thread', 0, 19),
+    param('worker_sched_idle', 'bool', 'run the GA worker thread under SCHED_IDLE (only on otherwise '
+          'idle CPU time; Linux)'),
+    param('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0),
 ]
 
 
@@ -112,12 +112,12 @@ def yaml_overrides(params_file, overrides: dict | None = None) -> list:
     """parameter_overrides for an in-process node from a params file (+ a dict)."""
     values = {}
     if params_file is not None:
-        from hcs_common.config import ConfigError, load_yaml
-        data = load_yaml(params_file)
-        section = data.get(NODE_NAME) or data.get(f'/{NODE_NAME}') or data.get('/**') or {}
-        if 'ros__parameters' not in section:
+        from hcs_common.config import ConfigError, load_params_file
+        sections = load_params_file(params_file)
+        section = next((sections[k] for k in (NODE_NAME, f'/{NODE_NAME}', '/**') if k in sections), None)
+        if section is None:
             raise ConfigError(params_file, f'{NODE_NAME}.ros__parameters', 'missing section')
-        values.update(section['ros__parameters'])
+        values.update(section)
     values.update(overrides or {})
     return [Parameter(k, value=v) for k, v in values.items()]
 
@@ -139,8 +139,8 @@ class TunerNode(Node):
         if context is not None:
             kw['context'] = context
         super().__init__(NODE_NAME, **kw)
-        p = self.p = declare_parameters(self, SPECS)
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        # read at start only (read-only parameters): refusals are counted on /diagnostics
+        p = self.params = declare_parameters(self, SPECS)
         ga_params = {'selection_quantile': p['selection_quantile']}
         if p['algorithm'] == 'improved':
             ga_params.update(mutation_max=p['mutation_max'], mutation_control=p['mutation_control'],
@@ -211,13 +211,6 @@ class TunerNode(Node):
             f"{' while COMPENSATING' if p['push_only_when_compensating'] else ''}")
 
     # ------------------------------------------------------------------ callbacks (executor)
-    def _on_set_parameters(self, params):
-        from rcl_interfaces.msg import SetParametersResult
-        for prm in params:
-            if prm.name in {s.name for s in SPECS}:
-                return SetParametersResult(successful=False, reason='tuner parameters are read at start only')
-        return finite_guard(SPECS)(params)
-
     def _on_mru(self, msg: MruMotion):
         if not msg.valid:
             return
@@ -240,7 +233,7 @@ class TunerNode(Node):
             self._status_seen.notify_all()
 
     def _idle_report(self):
-        if time.monotonic() - self._last_report_wall < self.p['report_idle_period_s']:
+        if time.monotonic() - self._last_report_wall < self.params['report_idle_period_s']:
             return
         msg = self._report_msg(None, False, self.last_reason)
         self._publish(msg)
@@ -248,9 +241,9 @@ class TunerNode(Node):
     # ------------------------------------------------------------------ worker thread
     def _run_worker(self):
         try:
-            if self.p['worker_nice']:
-                os.nice(self.p['worker_nice'])   # Linux: this thread only
-            if self.p['worker_sched_idle'] and hasattr(os, 'SCHED_IDLE'):
+            if self.params['worker_nice']:
+                os.nice(self.params['worker_nice'])   # Linux: this thread only
+            if self.params['worker_sched_idle'] and hasattr(os, 'SCHED_IDLE'):
                 os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))   # this thread only
         except OSError as exc:
             self.get_logger().warning(f'GA worker priority not lowered: {exc}')
@@ -273,7 +266,7 @@ class TunerNode(Node):
             self.tuner.set_active(active)
         if sea is None:
             self.last_reason = (f'collecting sea-state window ({self.estimator.span_s:.0f} of '
-                                f"{self.p['sea_min_window_s']:.0f} s)")
+                                f"{self.params['sea_min_window_s']:.0f} s)")
             self._stop.wait(0.2)
             return
         if self.tuner.update_sea(sea):
@@ -294,8 +287,8 @@ class TunerNode(Node):
             f'kp={rep.best_gains[0]:.3g} ki={rep.best_gains[1]:.3g} kd={rep.best_gains[2]:.3g}; '
             f'active J={rep.active_objective:.4g}; {rep.wall_s:.2f} s; '
             f"{'APPLIED ' if applied else ''}{reason}")
-        f = self.p['max_cpu_fraction']
-        pause = max(self.p['generation_pause_s'], rep.wall_s * (1.0 / f - 1.0))
+        f = self.params['max_cpu_fraction']
+        pause = max(self.params['generation_pause_s'], rep.wall_s * (1.0 / f - 1.0))
         if pause > 0:
             self._stop.wait(pause)
 
@@ -309,7 +302,7 @@ class TunerNode(Node):
             self.backoff.success()
             self.tuner.set_active(late)
             why = (f'pushed kp={late[0]:.4g} ki={late[1]:.4g} kd={late[2]:.4g} (its status came after '
-                   f'the {self.p["confirm_timeout_s"]:g} s confirmation timeout)')
+                   f'the {self.params["confirm_timeout_s"]:g} s confirmation timeout)')
             self.get_logger().info(why)
             self.last_push_reason = self.last_reason = why
             return True, why
@@ -339,19 +332,19 @@ class TunerNode(Node):
     def _push(self, gains):
         kp, ki, kd = (float(g) for g in gains)
         if not self.client.services_are_ready():
-            return False, f"controller '{self.p['controller_node']}' parameter service unavailable"
+            return False, f"controller '{self.params['controller_node']}' parameter service unavailable"
         done = threading.Event()
         future = self.client.set_parameters_atomically(
             [Parameter('kp', Parameter.Type.DOUBLE, kp), Parameter('ki', Parameter.Type.DOUBLE, ki),
              Parameter('kd', Parameter.Type.DOUBLE, kd)])
         future.add_done_callback(lambda _f: done.set())
-        if not done.wait(self.p['service_timeout_s']):
+        if not done.wait(self.params['service_timeout_s']):
             future.cancel()
             # the request may have been applied and only its answer be late or lost: as
             # after a confirmation timeout, a status that shows these gains counts them
             with self._lock:
                 self._unconfirmed = (kp, ki, kd)
-            return False, f"no answer from '{self.p['controller_node']}' within {self.p['service_timeout_s']} s"
+            return False, f"no answer from '{self.params['controller_node']}' within {self.params['service_timeout_s']} s"
         try:
             result = future.result().result
         except Exception as exc:  # noqa: BLE001
@@ -360,7 +353,7 @@ class TunerNode(Node):
             return False, f'controller rejected the gains: {result.reason or "no reason given"}'
         # the parameter callback may report success while the law keeps other gains:
         # trust the controller status only
-        deadline = time.monotonic() + self.p['confirm_timeout_s']
+        deadline = time.monotonic() + self.params['confirm_timeout_s']
         with self._lock:
             while True:
                 a = self._active
@@ -400,7 +393,7 @@ class TunerNode(Node):
             for f in ('best_objective', 'best_kp', 'best_ki', 'best_kd', 'mean_objective', 'std_objective',
                       'worst_objective', 'active_objective'):
                 setattr(m, f, getattr(last, f) if last else nan)
-            m.population_size = int(self.p['population_size'])
+            m.population_size = int(self.params['population_size'])
         m.sea_dominant_freq_radps = float(sea.dominant_freq_radps) if sea else nan
         m.sea_amplitude_m = float(sea.amplitude) if sea else nan
         m.applied = bool(applied)
@@ -439,6 +432,7 @@ class TunerNode(Node):
             'pushes_confirmed_late': self.pushes_confirmed_late,
             'retry_delay_s': self.backoff.delay_s,
             'sea_samples_rejected': self.estimator.rejected,
+            **parameter_counters(self),
         })]
 
     def close(self):

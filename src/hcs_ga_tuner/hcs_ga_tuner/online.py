@@ -35,7 +35,7 @@ from typing import Callable
 
 import numpy as np
 
-from hcs_common.config import ConfigError
+from hcs_common.config import ConfigError, Field, check_value
 
 from hcs_ga_tuner.ga_base import Bounds, check_float, check_int
 from hcs_ga_tuner.improved_ga import ImprovedGA
@@ -45,6 +45,7 @@ from hcs_ga_tuner.traditional_ga import TraditionalGA
 
 SOURCE = 'tuner'
 GAIN_NAMES = ('kp', 'ki', 'kd')
+ALGORITHMS = ('improved', 'traditional')   # the GA classes of TunerConfig.make_ga
 
 
 @dataclass
@@ -67,8 +68,7 @@ class TunerConfig:
         Bounds.make(self.bounds, source=SOURCE)
         if set(self.bounds) != set(GAIN_NAMES):
             raise ConfigError(SOURCE, 'bounds', f'expected bounds for {GAIN_NAMES}, got {tuple(self.bounds)}')
-        if self.algorithm not in ('improved', 'traditional'):
-            raise ConfigError(SOURCE, 'algorithm', f"must be 'improved' or 'traditional', got {self.algorithm!r}")
+        check_value(self.algorithm, Field(str, choices=ALGORITHMS), SOURCE, 'algorithm')
         check_int(self.population_size, 'population_size', SOURCE, 2)
         check_int(self.generations_per_run, 'generations_per_run', SOURCE, 1)
         check_float(self.improvement_margin, 'improvement_margin', SOURCE, 0.0, 1.0, hi_exclusive=True)

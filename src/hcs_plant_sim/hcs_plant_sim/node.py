@@ -25,8 +25,9 @@ from rclpy.node import Node
 from hcs_can.bus import SupervisedBus
 from hcs_can.sim.batch_send import batch_writer
 from hcs_can.codec import CanCodec
-from hcs_common.ros_helpers import (EXECUTOR_PARAM, ERROR, OK, WARN, DiagnosticsPublisher,
-                                    ParamSpec, declare_parameters, diag_status, finite_guard, run_nodes)
+from hcs_common.ros_helpers import (EXECUTOR, ERROR, OK, WARN, DiagnosticsPublisher,
+                                    declare_parameters, diag_status, param, parameter_counters,
+                                    run_nodes)
 from hcs_msgs.msg import PlantTruth
 
 from hcs_plant_sim.devices import DeckRangeSensor, Mru, ServoAmplifier, WinchSensors
@@ -35,52 +36,50 @@ from hcs_plant_sim.plant import TRUTH_KEYS, BatchPlant
 from hcs_plant_sim.scenario import load_scenario
 
 PARAMS = [
-    ParamSpec('scenario', 'string', 'scenario name (config/scenarios) or YAML path', read_only=True),
-    ParamSpec('plant_file', 'string', "plant parameters YAML ('' = config/plant.yaml)", read_only=True),
-    ParamSpec('seed', 'int', 'added to the scenario seed', min=0, read_only=True),
-    ParamSpec('can_interface', 'string', 'python-can interface', read_only=True),
-    ParamSpec('can_channel', 'string', 'python-can channel', read_only=True),
-    ParamSpec('can_bitrate', 'int', 'bit/s, 0 = leave the bus its own', min=0, read_only=True),
-    ParamSpec('dbc_file', 'string', "DBC ('' = config/hcs.dbc)", read_only=True),
-    ParamSpec('can_acceptance_filter', 'bool',
-              'open the bus with a filter for SERVO_CMD, the one frame the emulated amplifier reads',
-              read_only=True),
-    ParamSpec('physics_rate_hz', 'double', 'physics sub-step rate', min=1000.0, max=100000.0, read_only=True),
-    ParamSpec('loop_period_s', 'double', 'pacing loop wake-up period', min=0.0005, max=0.05, read_only=True),
-    ParamSpec('max_catch_up_s', 'double', 'overrun threshold', min=0.005, max=10.0, read_only=True),
-    ParamSpec('mru_rate_hz', 'double', 'MRU frame rate', min=100.0, max=200.0, read_only=True),
-    ParamSpec('sensor_rate_hz', 'double', 'winch sensor frame rate', min=1.0, max=1000.0, read_only=True),
-    ParamSpec('servo_status_rate_hz', 'double', 'SERVO_STATUS rate', min=1.0, max=1000.0, read_only=True),
-    ParamSpec('truth_rate_hz', 'double', '/hcs/sim/truth rate', min=1.0, max=1000.0, read_only=True),
-    ParamSpec('diagnostics_period_s', 'double', '/diagnostics period', min=0.05, max=60.0, read_only=True),
-    ParamSpec('servo_timeout_s', 'double', 'servo amplifier command timeout', min=0.001, max=10.0, read_only=True),
-    ParamSpec('mru_noise_m', 'double', 'MRU heave noise floor (std)', min=0.0, max=10.0, read_only=True),
-    ParamSpec('mru_noise_fraction', 'double', 'MRU heave noise, fraction of |heave|', min=0.0, max=1.0, read_only=True),
-    ParamSpec('mru_latency_s', 'double', 'MRU latency', min=0.0, max=1.0, read_only=True),
-    ParamSpec('mru_heave_bias_m', 'double', 'MRU heave bias', min=-10.0, max=10.0, read_only=True),
-    ParamSpec('mru_attitude_bias_rad', 'double', 'MRU roll/pitch bias', min=-0.5, max=0.5, read_only=True),
-    ParamSpec('mru_status', 'int', 'MRU status bits', min=0, max=15, read_only=True),
-    ParamSpec('mru_settling_s', 'double', 'MRU settling bit duration', min=0.0, max=3600.0, read_only=True),
-    ParamSpec('relvel_noise_mps', 'double', 'relative velocity noise (std)', min=0.0, max=1.0, read_only=True),
-    ParamSpec('realtime_priority', 'int',
-              'SCHED_FIFO priority of the process (hcs_common.realtime); 0 = time-shared. The '
-              'simulated plant stands for hardware: the tuner or the recorder must not stall it',
-              min=0, max=99, read_only=True),
-    EXECUTOR_PARAM,
-    ParamSpec('deck_range_rate_hz', 'double', 'boom-tip range sensor (DECK_RANGE) frame rate; 0 = not fitted',
-              min=0.0, max=1000.0, read_only=True),
-    ParamSpec('deck_range_noise_mps', 'double', 'range-rate noise (std)', min=0.0, max=1.0, read_only=True),
-    ParamSpec('pressure_noise_pa', 'double', 'load pressure noise (std)', min=0.0, max=1.0e7, read_only=True),
-    ParamSpec('fault_inject_nan_at_s', 'double', 'test hook: make the state NaN at this sim time (< 0 = off)',
-              min=-1.0, read_only=True),
+    param('scenario', 'string', 'scenario name (config/scenarios) or YAML path'),
+    param('plant_file', 'string', "plant parameters YAML ('' = config/plant.yaml)"),
+    param('seed', 'int', 'added to the scenario seed', min=0),
+    param('can_interface', 'string', 'python-can interface'),
+    param('can_channel', 'string', 'python-can channel'),
+    param('can_bitrate', 'int', 'bit/s, 0 = leave the bus its own', min=0),
+    param('dbc_file', 'string', "DBC ('' = config/hcs.dbc)"),
+    param('can_acceptance_filter', 'bool',
+          'open the bus with a filter for SERVO_CMD, the one frame the emulated amplifier reads'),
+    param('physics_rate_hz', 'double', 'physics sub-step rate', min=1000.0, max=100000.0),
+    param('loop_period_s', 'double', 'pacing loop wake-up period', min=0.0005, max=0.05),
+    param('max_catch_up_s', 'double', 'overrun threshold', min=0.005, max=10.0),
+    param('mru_rate_hz', 'double', 'MRU frame rate', min=100.0, max=200.0),
+    param('sensor_rate_hz', 'double', 'winch sensor frame rate', min=1.0, max=1000.0),
+    param('servo_status_rate_hz', 'double', 'SERVO_STATUS rate', min=1.0, max=1000.0),
+    param('truth_rate_hz', 'double', '/hcs/sim/truth rate', min=1.0, max=1000.0),
+    param('diagnostics_period_s', 'double', '/diagnostics period', min=0.05, max=60.0),
+    param('servo_timeout_s', 'double', 'servo amplifier command timeout', min=0.001, max=10.0),
+    param('mru_noise_m', 'double', 'MRU heave noise floor (std)', min=0.0, max=10.0),
+    param('mru_noise_fraction', 'double', 'MRU heave noise, fraction of |heave|', min=0.0, max=1.0),
+    param('mru_latency_s', 'double', 'MRU latency', min=0.0, max=1.0),
+    param('mru_heave_bias_m', 'double', 'MRU heave bias', min=-10.0, max=10.0),
+    param('mru_attitude_bias_rad', 'double', 'MRU roll/pitch bias', min=-0.5, max=0.5),
+    param('mru_status', 'int', 'MRU status bits', min=0, max=15),
+    param('mru_settling_s', 'double', 'MRU settling bit duration', min=0.0, max=3600.0),
+    param('relvel_noise_mps', 'double', 'relative velocity noise (std)', min=0.0, max=1.0),
+    param('realtime_priority', 'int',
+          'SCHED_FIFO priority of the process (hcs_common.realtime); 0 = time-shared. The '
+          'simulated plant stands for hardware: the tuner or the recorder must not stall it',
+          min=0, max=99),
+    EXECUTOR,
+    param('deck_range_rate_hz', 'double', 'boom-tip range sensor (DECK_RANGE) frame rate; 0 = not fitted',
+          min=0.0, max=1000.0),
+    param('deck_range_noise_mps', 'double', 'range-rate noise (std)', min=0.0, max=1.0),
+    param('pressure_noise_pa', 'double', 'load pressure noise (std)', min=0.0, max=1.0e7),
+    param('fault_inject_nan_at_s', 'double', 'test hook: make the state NaN at this sim time (< 0 = off)',
+          min=-1.0),
 ]
 
 
 class PlantSimNode(Node):
     def __init__(self, **kw):
         super().__init__('plant_sim', **kw)
-        self.params = p = declare_parameters(self, PARAMS)
-        self.add_on_set_parameters_callback(finite_guard(PARAMS))
+        self.params = p = declare_parameters(self, PARAMS)   # read-only: refusals counted
         # configuration errors (ConfigError is a ValueError) surface before anything starts
         self.scenario = load_scenario(p['scenario'])
         plant_params = load_plant_params(p['plant_file'] or None)
@@ -228,6 +227,7 @@ class PlantSimNode(Node):
             'bus_connected': self.bus.connected, 'scenario': self.scenario.name,
         }
         values.update({k: v for k, v in sv.items() if k.startswith('rejected_')})
+        values.update(parameter_counters(self))
         if self.fault:
             level, text = ERROR, f'FAULT: {self.fault}'
         elif self.overruns or not self.bus.connected:

@@ -33,16 +33,19 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from hcs_common import paths
 from hcs_common.config import ConfigError, load_yaml
-from hcs_common.ros_helpers import ParamSpec, declare_parameters, make_executor
+from hcs_common.ros_helpers import (CONFIG_ERRORS, check_shared_overrides, configuration_error,
+                                    declare_parameters, init, make_executor, param)
 from hcs_msgs.srv import SetMode
 
 NODE_NAME = 'mode_client'
 TIMELINE_MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'STOP', 'RESET')
+CLOCKS = ('sim', 'wall')   # the timeline clocks of run_timeline
 PARAMS = [
-    ParamSpec('service_timeout_s', 'double', 'wait this long for the service / a response', min=0.1,
-              max=600.0),
-    ParamSpec('retry_period_s', 'double', 'retry a refused timeline step this often', min=0.01, max=60.0),
-    ParamSpec('clock', 'string', "timeline clock: 'sim' (/hcs/sim/truth sim_time_s) or 'wall'"),
+    param('service_timeout_s', 'double', 'wait this long for the service / a response', min=0.1,
+          max=600.0),
+    param('retry_period_s', 'double', 'retry a refused timeline step this often', min=0.01, max=60.0),
+    param('clock', 'string', "timeline clock: 'sim' (/hcs/sim/truth sim_time_s) or 'wall'",
+          choices=CLOCKS),
 ]
 
 
@@ -84,9 +87,7 @@ def load_timeline(name: str) -> list[tuple[float, str]]:
 class ModeClient(Node):
     def __init__(self, **node_kwargs):
         super().__init__(NODE_NAME, **node_kwargs)
-        self.p = declare_parameters(self, PARAMS)
-        if self.p['clock'] not in ('sim', 'wall'):
-            raise ValueError(f"{NODE_NAME}: clock: expected 'sim' or 'wall', got {self.p['clock']!r}")
+        self.params = declare_parameters(self, PARAMS)   # read-only: refusals counted
         self.client = self.create_client(SetMode, '/hcs/controller/set_mode')
         self.sim_time_s: float | None = None
         self._truth_sub = None
@@ -136,10 +137,10 @@ def request(node: ModeClient, executor, mode: str, timeout_s: float):
 
 
 def run_once(node, executor, mode: str) -> int:
-    res = request(node, executor, mode, node.p['service_timeout_s'])
+    res = request(node, executor, mode, node.params['service_timeout_s'])
     if res is None:
         print(f'mode_client: no answer from /hcs/controller/set_mode within '
-              f'{node.p["service_timeout_s"]:g} s', flush=True)
+              f'{node.params["service_timeout_s"]:g} s', flush=True)
         return 1
     ok, msg, now_mode = res
     print(f'mode_client: {mode}: {"accepted" if ok else "REFUSED"} ({msg}); mode now {now_mode}', flush=True)
@@ -147,7 +148,7 @@ def run_once(node, executor, mode: str) -> int:
 
 
 def run_timeline(node, executor, timeline, clock: str) -> int:
-    timeout = node.p['service_timeout_s']
+    timeout = node.params['service_timeout_s']
     start = time.monotonic()
     if clock == 'sim':
         node.follow_sim_clock()
@@ -187,7 +188,7 @@ def run_timeline(node, executor, timeline, clock: str) -> int:
                 print(f'mode_client: t={now():7.2f} s {mode}: {why}; giving up', flush=True)
                 failures += 1
                 break
-            retry_at = time.monotonic() + node.p['retry_period_s']
+            retry_at = time.monotonic() + node.params['retry_period_s']
             _spin_until(executor, lambda: time.monotonic() >= retry_at, math.inf)
     return 0 if failures == 0 else 1
 
@@ -202,7 +203,7 @@ def main(args=None) -> int:
     g = ap.add_mutually_exclusive_group(required=True)
     g.add_argument('--mode', help=f'one request: {", ".join(TIMELINE_MODES)}')
     g.add_argument('--scenario', help='follow config/scenarios/NAME.yaml controller_timeline')
-    ap.add_argument('--clock', choices=('sim', 'wall'), help='timeline clock (default: the YAML)')
+    ap.add_argument('--clock', choices=CLOCKS, help='timeline clock (default: the YAML)')
     ap.add_argument('--timeout', type=float, help='service timeout in s (default: the YAML)')
     opts = ap.parse_args(argv)
 
@@ -220,26 +221,29 @@ def main(args=None) -> int:
 
     overrides = []
     if '--params-file' not in ros_args:
-        try:
-            section = load_yaml(paths.config_dir() / f'{NODE_NAME}.yaml')[NODE_NAME]['ros__parameters']
-        except (ConfigError, KeyError, TypeError) as exc:
-            print(f'mode_client: config/{NODE_NAME}.yaml: {exc}', file=sys.stderr, flush=True)
-            return 2
-        overrides = [Parameter(k, value=v) for k, v in section.items()]
+        own = ['--params-file', str(paths.config_dir() / f'{NODE_NAME}.yaml')]
+        ros_args = ['--ros-args'] + own + ros_args[1:]
     if opts.clock:
         overrides.append(Parameter('clock', value=opts.clock))
     if opts.timeout is not None:
         overrides.append(Parameter('service_timeout_s', value=float(opts.timeout)))
 
-    rclpy.init(args=['mode_client'] + ros_args)
+    try:
+        init(['mode_client'] + ros_args)   # the params files checked strictly first
+    except CONFIG_ERRORS as exc:
+        return configuration_error(exc)
     node = None
     try:
-        node = ModeClient(parameter_overrides=overrides)
+        try:
+            node = ModeClient(parameter_overrides=overrides)
+            check_shared_overrides([node])
+        except CONFIG_ERRORS as exc:
+            return configuration_error(exc)
         executor = make_executor('single')
         executor.add_node(node)
         if timeline is None:
             return run_once(node, executor, opts.mode.upper())
-        return run_timeline(node, executor, timeline, node.p['clock'])
+        return run_timeline(node, executor, timeline, node.params['clock'])
     except (KeyboardInterrupt, ExternalShutdownException):
         return 1
     except (ValueError, RuntimeError) as exc:

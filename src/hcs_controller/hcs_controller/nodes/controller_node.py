@@ -40,7 +40,6 @@ import time
 import numpy as np
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: F401 (type of /diagnostics)
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -48,8 +47,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hcs_common.modes import Mode, flag_names
-from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, ParamSpec,
-                                    declare_parameters, diag_status, run_nodes)
+from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, declare_parameters,
+                                    diag_status, parameter_counters, run_nodes)
 from hcs_msgs.msg import ControllerStatus, EStop, MruMotion, ServoCommand, WinchState
 from hcs_msgs.srv import SetMode
 
@@ -76,11 +75,6 @@ _MRU_FIELDS = ('heave_m', 'heave_rate_mps', 'heave_accel_mps2', 'roll_rad', 'pit
                'roll_rate_radps', 'pitch_rate_radps', 'valid', 'status')
 
 
-def param_specs() -> list[ParamSpec]:
-    return [ParamSpec(s.name, s.kind, s.doc, min=s.min, max=s.max, read_only=not s.dynamic)
-            for s in S.SETTINGS]
-
-
 def _finite(x: float) -> float:
     return x if math.isfinite(x) else 0.0
 
@@ -103,13 +97,11 @@ class ControllerNode(Node):
             node_kwargs['parameter_overrides'] = list(node_kwargs.get('parameter_overrides') or []) + [
                 Parameter(k, value=v) for k, v in loaded.items() if k not in given]
         super().__init__(node_name, **node_kwargs)
-        specs = param_specs()
-        self.p = declare_parameters(self, specs)
-        for s in S.SETTINGS:  # string choices and cross-checks ros_helpers does not know
-            problem = S.check(s.name, self.p[s.name])
-            if problem:
-                raise ValueError(f'{node_name}: {s.name}: {problem}')
-        p = self.p
+        # every update is checked against the table (types, ranges, choices, read-only)
+        # and must leave a usable PID; refusals are counted on /diagnostics
+        self.params = declare_parameters(self, S.SETTINGS, extra_check=self._check_gain_set,
+                                         on_reject=self._on_rejected)
+        p = self.params
         self.period_s = 1.0 / p['loop_rate_hz']
         law_settings = {k: p[k] for k in S.LAW_KEYS}
         self.law = HeaveControlLaw(law_settings, n=1, base=law_settings)
@@ -153,8 +145,6 @@ class ControllerNode(Node):
         self.timer = self.create_timer(self.period_s, self._on_timer, callback_group=group,
                                        clock=self.steady)
         self.diag = DiagnosticsPublisher(self, self._diagnostics, p['diagnostics_period_s'])
-        self.add_pre_set_parameters_callback(self._count_invalid)
-        self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
             f'controller ready: {p["loop_rate_hz"]:g} Hz ({self.trigger}-triggered), gains kp={p["kp"]:g} '
@@ -336,52 +326,32 @@ class ControllerNode(Node):
         return response
 
     # ------------------------------------------------------------------ parameters
-    def _count_invalid(self, params):
-        """Pre-set callback: count and report every invalid update, whoever refuses it
-        (rclpy's descriptor range check runs before the on-set validator and would hide
-        out-of-range and NaN values from it). The list goes on unchanged."""
-        result = self._check(params)
-        if not result.successful:
-            gains = any(prm.name in S.GAIN_KEYS for prm in params)
-            if gains:
-                self.gain_updates_rejected += 1
-                self.last_gain_change = f'REJECTED: {result.reason} (active gains kept)'
-            self.get_logger().warning(f'parameter update rejected: {result.reason}')
-            self.diag.publish_now()
-        return params
+    def _on_rejected(self, params, reason: str) -> None:
+        """A refused update (parameter_guard counts every one): one touching the gains
+        is also counted as a gain rejection; /diagnostics goes out at once."""
+        if any(prm.name in S.GAIN_KEYS for prm in params):
+            self.gain_updates_rejected += 1
+            self.last_gain_change = f'REJECTED: {reason} (active gains kept)'
+        self.diag.publish_now()
 
-    def _validate_parameters(self, params) -> SetParametersResult:
-        return self._check(params)
-
-    def _check(self, params) -> SetParametersResult:
+    def _check_gain_set(self, params) -> str | None:
+        """The whole set must make a usable PID (e.g. back calculation needs t_t > 0)."""
         gains = {k: float(v) for k, v in zip(S.GAIN_KEYS, self.law.gains)}
-        for prm in params:
-            if prm.name not in S.BY_NAME:
-                continue  # e.g. use_sim_time: not ours to judge
-            value = prm.value
-            if S.BY_NAME[prm.name].kind == 'double' and isinstance(value, int) and not isinstance(value, bool):
-                value = float(value)
-            if S.BY_NAME[prm.name].kind == 'double' and value is None:
-                return SetParametersResult(successful=False, reason=f'{prm.name}: no value')
-            problem = S.check(prm.name, value)
-            if problem:
-                return SetParametersResult(successful=False, reason=f'{prm.name}: {problem}')
-            if prm.name in S.GAIN_KEYS:
-                gains[prm.name] = value
-        try:  # the whole set must make a usable PID (e.g. back calculation needs t_t > 0)
-            Pid(gains['kp'], gains['ki'], gains['kd'], antiwindup=self.p['antiwindup'],
-                tracking_time_constant_s=self.p['tracking_time_constant_s'])
+        gains.update({prm.name: float(prm.value) for prm in params if prm.name in S.GAIN_KEYS})
+        try:
+            Pid(gains['kp'], gains['ki'], gains['kd'], antiwindup=self.params['antiwindup'],
+                tracking_time_constant_s=self.params['tracking_time_constant_s'])
         except ValueError as exc:
-            return SetParametersResult(successful=False, reason=f'gains rejected: {exc}')
-        return SetParametersResult(successful=True)
+            return f'gains rejected: {exc}'
+        return None
 
     @_serialised
     def _apply_parameters(self, params) -> None:
         names = {prm.name: prm.value for prm in params if prm.name in S.BY_NAME}
         for k, v in names.items():
-            self.p[k] = v
+            self.params[k] = v
         if any(k in names for k in S.GAIN_KEYS):
-            kp, ki, kd = (float(self.p[k]) for k in S.GAIN_KEYS)
+            kp, ki, kd = (float(self.params[k]) for k in S.GAIN_KEYS)
             self.law.set_gains(kp, ki, kd)
             self.gains_revision += 1
             self.last_gain_change = f'kp={kp:g} ki={ki:g} kd={kd:g}'
@@ -391,7 +361,7 @@ class ControllerNode(Node):
         if 'setpoint_ramp_mps2' in names:
             self.law.set_setpoint_ramp(float(names['setpoint_ramp_mps2']))
         if 'feedforward_enabled' in names or 'feedforward_gain' in names:
-            self.law.set_feedforward(bool(self.p['feedforward_enabled']), float(self.p['feedforward_gain']))
+            self.law.set_feedforward(bool(self.params['feedforward_enabled']), float(self.params['feedforward_gain']))
         if 'max_output_step' in names:
             self.law.set_max_output_step(float(names['max_output_step']))
         if names:
@@ -436,6 +406,7 @@ class ControllerNode(Node):
             'non_finite_outputs_replaced': self.sanitised,
             'scheduling': self.realtime_status,
             'inputs_in_process': self.inputs_in_process,
+            **parameter_counters(self),
         }
         msg = f'{mode.name}' + (f': {values["faults"]}' if flags else '')
         return [diag_status('controller', level, msg, values, hardware_id='hcs_controller')]

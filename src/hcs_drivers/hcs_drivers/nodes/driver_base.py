@@ -23,37 +23,33 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hcs_can.bus import BusConfigError, SupervisedBus
 from hcs_can.codec import CanCodec, Decoded
-from hcs_common.ros_helpers import (EXECUTOR_PARAM, ERROR, OK, WARN, DiagnosticsPublisher,
-                                    ParamSpec, declare_parameters, diag_status, finite_guard)
+from hcs_common.ros_helpers import (EXECUTOR, ERROR, OK, WARN, DiagnosticsPublisher,
+                                    declare_parameters, diag_status, param, parameter_counters)
 
 from hcs_drivers.frame_receiver import FrameReceiver
 
 BUS_PARAMS = [
-    ParamSpec('can_interface', 'string',
-              "python-can interface: 'socketcan' on a vessel, 'remote' or 'virtual' in simulation",
-              read_only=True),
-    ParamSpec('can_channel', 'string',
-              "channel: 'can0' (socketcan), 'ws://127.0.0.1:PORT/' (remote), a name (virtual)",
-              read_only=True),
-    ParamSpec('can_bitrate', 'int', 'bit/s; 0 = leave the bus its own', min=0, max=8_000_000,
-              read_only=True),
-    ParamSpec('dbc_file', 'string', "DBC path; '' = config/hcs.dbc", read_only=True),
-    ParamSpec('can_acceptance_filter', 'bool',
-              'open the bus with filters for the DBC frames this node consumes (kernel on '
-              'socketcan, server side on remote); false = receive and count every frame',
-              read_only=True),
-    ParamSpec('recv_timeout_s', 'double',
-              'receive-thread wake-up when the bus is silent (only for shutdown checks)',
-              min=0.001, max=5.0, read_only=True),
-    ParamSpec('reconnect_backoff_s', 'double',
-              'first delay before reopening a failed bus (doubles up to 5 s)',
-              min=0.01, max=5.0, read_only=True),
-    ParamSpec('diagnostics_period_s', 'double', '/diagnostics publish period', min=0.05,
-              max=60.0, read_only=True),
-    ParamSpec('realtime_priority', 'int',
-              'SCHED_FIFO priority of the process (hcs_common.realtime); 0 = time-shared',
-              min=0, max=99, read_only=True),
-    EXECUTOR_PARAM,
+    param('can_interface', 'string',
+          "python-can interface: 'socketcan' on a vessel, 'remote' or 'virtual' in simulation"),
+    param('can_channel', 'string',
+          "channel: 'can0' (socketcan), 'ws://127.0.0.1:PORT/' (remote), a name (virtual)"),
+    param('can_bitrate', 'int', 'bit/s; 0 = leave the bus its own', min=0, max=8_000_000),
+    param('dbc_file', 'string', "DBC path; '' = config/hcs.dbc"),
+    param('can_acceptance_filter', 'bool',
+          'open the bus with filters for the DBC frames this node consumes (kernel on '
+          'socketcan, server side on remote); false = receive and count every frame'),
+    param('recv_timeout_s', 'double',
+          'receive-thread wake-up when the bus is silent (only for shutdown checks)',
+          min=0.001, max=5.0),
+    param('reconnect_backoff_s', 'double',
+          'first delay before reopening a failed bus (doubles up to 5 s)',
+          min=0.01, max=5.0),
+    param('diagnostics_period_s', 'double', '/diagnostics publish period', min=0.05,
+          max=60.0),
+    param('realtime_priority', 'int',
+          'SCHED_FIFO priority of the process (hcs_common.realtime); 0 = time-shared',
+          min=0, max=99),
+    EXECUTOR,
 ]
 
 # Reliable publishers match reliable and best-effort subscribers alike.
@@ -85,12 +81,11 @@ def check_bus_config(interface: str, channel: str):
 class CanDriverNode(Node):
     """Subclasses pass the DBC frames they consume and implement on_frame()."""
 
-    def __init__(self, name: str, frames: tuple[str, ...], extra_params: list[ParamSpec],
+    def __init__(self, name: str, frames: tuple[str, ...], extra_params: list,
                  accept_repeat=None, **node_kwargs):
         super().__init__(name, **node_kwargs)
         specs = BUS_PARAMS + list(extra_params)
-        self.params = declare_parameters(self, specs)
-        self.add_on_set_parameters_callback(finite_guard(specs))
+        self.params = declare_parameters(self, specs)   # read-only: refusals counted
         p = self.params
         self.codec = CanCodec(p['dbc_file'] or None)  # DbcError is a ValueError
         check_bus_config(p['can_interface'], p['can_channel'])
@@ -175,6 +170,7 @@ class CanDriverNode(Node):
         values.update(self.receiver.stats())
         values['last_reject'] = self.receiver.last_reject
         values['handler_errors'] = self.handler_errors
+        values.update(parameter_counters(self))
         level, message, extra = self.extra_diagnostics()
         values.update(extra)
         rejected = self.receiver.rejected_total

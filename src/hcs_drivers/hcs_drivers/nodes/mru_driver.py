@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from hcs_msgs.msg import MruMotion
 
-from hcs_common.ros_helpers import OK, WARN, ParamSpec, run_nodes
+from hcs_common.ros_helpers import OK, WARN, param, run_nodes
 
 from hcs_drivers.mru_frames import FRAMES, MruAssembler
 from hcs_drivers.nodes.driver_base import PUB_QOS, CanDriverNode, fill_message, tune_process_for_latency
@@ -16,9 +16,9 @@ MRU_FIELDS = ('heave_m', 'heave_rate_mps', 'heave_accel_mps2', 'roll_rad', 'pitc
               'roll_rate_radps', 'pitch_rate_radps', 'valid', 'status')
 
 PARAMS = [
-    ParamSpec('stale_after_frames', 'int',
-              'attitude/rates not received for more than this many heave frames make the sample invalid',
-              min=1, max=10000, read_only=True),
+    param('stale_after_frames', 'int',
+          'attitude/rates not received for more than this many heave frames make the sample invalid',
+          min=1, max=10000),
 ]
 
 

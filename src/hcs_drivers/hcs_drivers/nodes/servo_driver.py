@@ -24,23 +24,21 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hcs_can.codec import AliveCounter, FrameError
 from hcs_common.latency_window import LatencyWindow
-from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
+from hcs_common.ros_helpers import ERROR, OK, WARN, param, run_nodes
 
 from hcs_drivers.servo_frames import MODE_ENUM, STATUS_OK, ServoCommandCore
 from hcs_drivers.winch_frames import estop_fail_safe
 from hcs_drivers.nodes.driver_base import CanDriverNode, tune_process_for_latency
 
 PARAMS = [
-    ParamSpec('watchdog_timeout_s', 'double',
-              'no /hcs/servo/command for this long -> spool 0, brake engaged', min=0.001,
-              max=10.0, read_only=True),
-    ParamSpec('watchdog_resend_period_s', 'double',
-              'period of the safe frames while the watchdog is tripped', min=0.001, max=10.0,
-              read_only=True),
-    ParamSpec('in_process_commands', 'bool',
-              'single_process only: take the commands of the controller in the same process by '
-              'a direct call instead of the topic (one DDS hop less); ignored by servo_driver',
-              read_only=True),
+    param('watchdog_timeout_s', 'double',
+          'no /hcs/servo/command for this long -> spool 0, brake engaged', min=0.001,
+          max=10.0),
+    param('watchdog_resend_period_s', 'double',
+          'period of the safe frames while the watchdog is tripped', min=0.001, max=10.0),
+    param('in_process_commands', 'bool',
+          'single_process only: take the commands of the controller in the same process by '
+          'a direct call instead of the topic (one DDS hop less); ignored by servo_driver'),
 ]
 
 # Best effort + depth 1: matches any publisher, and only the newest command matters.

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from hcs_msgs.msg import EStop, WinchState
 
-from hcs_common.ros_helpers import ERROR, OK, WARN, ParamSpec, run_nodes
+from hcs_common.ros_helpers import ERROR, OK, WARN, param, run_nodes
 
 from hcs_drivers.winch_frames import FRAMES, EStopSample, WinchAssembler, estop_fail_safe
 from hcs_drivers.nodes.driver_base import PUB_QOS, CanDriverNode, fill_message, tune_process_for_latency
@@ -20,9 +20,9 @@ WINCH_FIELDS = ('drum_speed_radps', 'rope_length_m', 'rope_speed_mps', 'relative
                 'deck_range_m', 'deck_range_rate_mps', 'deck_range_valid')
 
 PARAMS = [
-    ParamSpec('stale_after_frames', 'int',
-              'encoder/pressure not received for more than this many relvel frames make the sample invalid',
-              min=1, max=10000, read_only=True),
+    param('stale_after_frames', 'int',
+          'encoder/pressure not received for more than this many relvel frames make the sample invalid',
+          min=1, max=10000),
 ]
 
 
