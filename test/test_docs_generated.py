@@ -10,6 +10,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 GENERATOR = ROOT / 'scripts' / 'bench' / 'docs.py'
 _spec = importlib.util.spec_from_file_location('bench_docs', GENERATOR)
@@ -31,7 +33,16 @@ def headline(text: str) -> str:
     return text[i:j + len(END)]
 
 
+def _full_git_history() -> bool:
+    r = subprocess.run(['git', 'rev-parse', '--is-shallow-repository'], cwd=ROOT,
+                       capture_output=True, text=True)
+    return r.returncode == 0 and r.stdout.strip() == 'false'
+
+
 def test_committed_docs_are_what_the_generator_makes(tmp_path):
+    if not _full_git_history():
+        pytest.skip('a file without a date gets its git commit date, which a shallow clone '
+                    'or a tree without git does not have')
     committed_readme = (ROOT / 'README.md').read_text()
     # The README with its headline block emptied: the generator must fill it back exactly.
     emptied = committed_readme.replace(headline(committed_readme), BEGIN + '\n' + END)
