@@ -207,3 +207,31 @@ def test_player_refuses_actuator_topics_beside_a_controller(tmp_path, stand_in, 
         sub.stop()
     got = pickle.loads(out.read_bytes())
     assert got['/hcs/servo/command'] == [] and got['/chat'] == []
+
+
+def test_crafted_schema_names_skipped_and_counted_on_diagnostics(tmp_path):
+    """An MCAP written with the mcap library whose schema names are no installed message
+    type: those topics are skipped (no import), counted and reported; /chat still plays."""
+    import sys
+    from rclpy.serialization import deserialize_message
+    from diagnostic_msgs.msg import DiagnosticArray
+    sys.path.insert(0, str(__import__('pathlib').Path(__file__).resolve().parents[1]
+                           / 'src' / 'hcs_bag' / 'test'))
+    from test_typesupport import write_crafted_mcap
+    names = ['os/msg/system', '../x/msg/Y', 'hcs_msgs/msg/Nope']
+    write_crafted_mcap(tmp_path / 'crafted.mcap', names)
+    got, log = _play_into_subscriber(
+        tmp_path, tmp_path / 'crafted.mcap',
+        ['/chat:std_msgs/msg/String', '/diagnostics:diagnostic_msgs/msg/DiagnosticArray'], 0,
+        idle_exit=3.0)
+    assert len(got['/chat']) == 1
+    assert 'skipping 3 topics whose message types are not installed interface types' in log
+    for name in names:
+        assert name in log
+    values = {}
+    for _, data in got['/diagnostics']:
+        for st in deserialize_message(data, DiagnosticArray).status:
+            if st.name == 'player':
+                values = {kv.key: kv.value for kv in st.values}
+    assert values['refused'] == '3'
+    assert "hcs_msgs/msg/Nope: package 'hcs_msgs' declares no message 'Nope'" in values['last_refusal']
