@@ -29,8 +29,9 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, ParameterConfigError,
-                                    ParamSpec, declare_parameters, diag_status)
+from hcs_common.ros_helpers import (CONFIG_ERRORS, ERROR, OK, WARN, DiagnosticsPublisher,
+                                    check_shared_overrides, declare_parameters, diag_status, init,
+                                    param, parameter_counters)
 
 from hcs_bag.bag_reader import BagError
 from hcs_bag.playback import controller_evidence, due_wall_ns, is_actuator_topic, load_plan
@@ -38,24 +39,20 @@ from hcs_bag.topic_filter import TopicFilter
 from hcs_bag.typesupport import get_message
 
 PARAMS = [
-    ParamSpec('input', 'string', 'MCAP file to play', fallback=''),
-    ParamSpec('rate', 'double', 'playback speed factor (2 = twice as fast)', min=0.01, max=1000.0,
-              fallback=1.0),
-    ParamSpec('start_offset_s', 'double', 'skip this much of the beginning of the recording',
-              min=0.0, fallback=0.0),
-    ParamSpec('loop', 'bool', 'play again from the start when done', fallback=False),
-    ParamSpec('include', 'string', 'regex (full match) of topics to play; empty = all', fallback='.*'),
-    ParamSpec('exclude', 'string', 'regex (full match) of topics not to play', fallback=''),
-    ParamSpec('clock', 'bool', 'publish /clock (bag time) for use_sim_time nodes', fallback=False),
-    ParamSpec('clock_rate_hz', 'double', 'rate of /clock messages', min=1.0, max=10000.0,
-              fallback=100.0),
-    ParamSpec('queue_depth', 'int', 'publisher history depth', min=1, max=100000, fallback=100),
-    ParamSpec('wait_for_subscribers_s', 'double', 'before starting, wait up to this long until '
-              'every played topic has a subscriber; 0 = start at once', min=0.0, fallback=0.0),
-    ParamSpec('start_delay_s', 'double', 'pause after creating the publishers (discovery)',
-              min=0.0, fallback=0.5),
-    ParamSpec('play_actuator_topics', 'bool', 'also play /hcs/servo/command, /hcs/safety/estop '
-              'and set_mode topics (refused while a controller is on the graph)', fallback=False),
+    param('input', 'string', 'MCAP file to play'),
+    param('rate', 'double', 'playback speed factor (2 = twice as fast)', min=0.01, max=1000.0),
+    param('start_offset_s', 'double', 'skip this much of the beginning of the recording', min=0.0),
+    param('loop', 'bool', 'play again from the start when done'),
+    param('include', 'string', 'regex (full match) of topics to play; empty = all'),
+    param('exclude', 'string', 'regex (full match) of topics not to play'),
+    param('clock', 'bool', 'publish /clock (bag time) for use_sim_time nodes'),
+    param('clock_rate_hz', 'double', 'rate of /clock messages', min=1.0, max=10000.0),
+    param('queue_depth', 'int', 'publisher history depth', min=1, max=100000),
+    param('wait_for_subscribers_s', 'double', 'before starting, wait up to this long until '
+          'every played topic has a subscriber; 0 = start at once', min=0.0),
+    param('start_delay_s', 'double', 'pause after creating the publishers (discovery)', min=0.0),
+    param('play_actuator_topics', 'bool', 'also play /hcs/servo/command, /hcs/safety/estop '
+          'and set_mode topics (refused while a controller is on the graph)'),
 ]
 CONTROLLER_CHECK_PERIOD_NS = 500_000_000   # graph check while actuator topics play
 
@@ -67,7 +64,7 @@ class ControllerOnGraph(RuntimeError):
 class Player(Node):
     def __init__(self):
         super().__init__('player')
-        p = self.p = declare_parameters(self, PARAMS)
+        p = self.params = declare_parameters(self, PARAMS)   # read-only: refusals counted
         if not p['input']:
             raise ValueError('parameter input: no MCAP file given (-p input:=FILE.mcap)')
         self.filter = TopicFilter(p['include'], p['exclude'])
@@ -140,17 +137,18 @@ class Player(Node):
         level = WARN if self.skipped_types else OK
         if self.last_refusal.startswith('actuator topics'):
             level = ERROR
-        values = {'input': self.p['input'], 'published': self.published, 'topics': len(self.pubs),
+        values = {'input': self.params['input'], 'published': self.published, 'topics': len(self.pubs),
                   'max_late_ms': round(self.late_ns_max / 1e6, 3), 'refused': self.refused,
                   'last_refusal': self.last_refusal,
                   'actuator_topics_played': ', '.join(self.actuator_pubs),
-                  'actuator_topics_not_played': ', '.join(self.actuators_left_out)}
+                  'actuator_topics_not_played': ', '.join(self.actuators_left_out),
+                  **parameter_counters(self)}
         if self.skipped_types:
             values['skipped_types'] = ', '.join(sorted(self.skipped_types))
         return [diag_status('player', level, f'published {self.published}', values)]
 
     def _wait_subscribers(self):
-        deadline = time.monotonic() + self.p['wait_for_subscribers_s']
+        deadline = time.monotonic() + self.params['wait_for_subscribers_s']
         while rclpy.ok() and time.monotonic() < deadline:
             if all(pub.get_subscription_count() > 0 for pub in self.pubs.values()):
                 return
@@ -162,7 +160,7 @@ class Player(Node):
         self.clock_pub.publish(msg)
 
     def play(self):
-        p = self.p
+        p = self.params
         if p['wait_for_subscribers_s'] > 0:
             self._wait_subscribers()
         t_end = time.monotonic() + p['start_delay_s']
@@ -207,15 +205,20 @@ class Player(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
+    try:
+        init(args)   # the params files checked strictly first
+    except CONFIG_ERRORS as exc:
+        print(f'[player] configuration error: {exc}', file=sys.stderr, flush=True)
+        return 2
     node = None
     try:
         try:
             node = Player()
+            check_shared_overrides([node])
         except BagError as exc:
             print(f'[player] {exc}', file=sys.stderr, flush=True)
             return 1
-        except (ParameterConfigError, ValueError) as exc:
+        except CONFIG_ERRORS as exc:
             print(f'[player] configuration error: {exc}', file=sys.stderr, flush=True)
             return 2
         try:
