@@ -166,7 +166,8 @@ def main() -> int:
     ap.add_argument('--duration', type=float, default=30.0)
     ap.add_argument('--topics', type=int, default=10)
     ap.add_argument('--rate', type=float, default=2000.0, help='Hz per topic')
-    ap.add_argument('--executor', default='events', choices=('events', 'single'))
+    from hcs_common.executors import EXECUTORS
+    ap.add_argument('--executor', default='events', choices=EXECUTORS)
     ap.add_argument('--pub-depth', type=int, default=10000,
                     help='publisher history depth (reliable, keep last): how long a starved '
                          'recorder may fall behind before samples are overwritten')
