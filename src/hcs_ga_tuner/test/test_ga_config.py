@@ -66,3 +66,17 @@ def test_tell_with_wrong_count_is_rejected_and_non_finite_values_are_survivable(
     assert stats.n_non_finite == 10 and math.isinf(ga.best_value)
     x = ga.ask()
     assert x.shape == (10, 2) and np.isfinite(x).all()
+
+
+def test_tuner_configuration_errors_name_the_key():
+    from hcs_ga_tuner.online import ALGORITHMS, TunerConfig
+    bounds = {'kp': (0.0, 1.0), 'ki': (0.0, 1.0), 'kd': (0.0, 1.0)}
+    with pytest.raises(ConfigError) as err:
+        TunerConfig(bounds=bounds, algorithm='simulated_annealing')
+    assert err.value.key == 'algorithm' and str(list(ALGORITHMS)) in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        TunerConfig(bounds=bounds, improvement_margin=1.0)
+    assert err.value.key == 'improvement_margin' and 'must be < 1.0' in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        TunerConfig(bounds=bounds, population_size=np.float64(3.5))
+    assert err.value.key == 'population_size'
