@@ -15,6 +15,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
 from hcs_sim_tools.graph import allocate_domain_id, wait_for  # noqa: E402
+from hcs_sim_tools.spin import spin_in_background  # noqa: E402
 from hcs_common.realtime import pause_collector  # noqa: E402
 from hcs_controller.nodes.controller_node import ControllerNode  # noqa: E402
 from hcs_controller.settings import default_yaml_path  # noqa: E402
@@ -39,16 +40,9 @@ def ros():
     peer = rclpy.create_node('controller_test_peer', context=ctx)
     ex.add_node(node)
     ex.add_node(peer)
-    stop = threading.Event()
-
-    def spin():
-        while not stop.is_set():
-            ex.spin_once(timeout_sec=0.01)
-    th = threading.Thread(target=spin, daemon=True)
-    th.start()
+    stop_spinning = spin_in_background(ex)
     yield ctx, node, peer
-    stop.set()
-    th.join(5)
+    stop_spinning()
     ex.shutdown()
     node.destroy_node()
     peer.destroy_node()

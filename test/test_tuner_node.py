@@ -5,7 +5,6 @@ does not confirm are reported and retried with back-off; an accepted update is p
 atomically. The GA runs on an analytic model here (the plant model is covered by
 test_tuner_integration.py)."""
 import math
-import threading
 import time
 
 import numpy as np
@@ -18,6 +17,7 @@ from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 
 from hcs_sim_tools.graph import allocate_domain_id, wait_for  # noqa: E402
+from hcs_sim_tools.spin import spin_in_background  # noqa: E402
 from hcs_common.paths import config_dir  # noqa: E402
 from hcs_ga_tuner.node import TunerNode  # noqa: E402
 from hcs_ga_tuner.objective import Scores  # noqa: E402
@@ -107,18 +107,11 @@ def graph():
     mru = peer.create_publisher(MruMotion, '/hcs/mru/motion', 100)
     ex.add_node(tuner)
     ex.add_node(peer)
-    stop = threading.Event()
-
-    def spin():
-        while not stop.is_set():
-            ex.spin_once(timeout_sec=0.01)
-    th = threading.Thread(target=spin, daemon=True)
-    th.start()
+    stop_spinning = spin_in_background(ex)
     state = {'ctx': ctx, 'ex': ex, 'tuner': tuner, 'peer': peer, 'reports': reports, 'mru': mru,
              'controller': None}
     yield state
-    stop.set()
-    th.join(5)
+    stop_spinning()
     tuner.close()
     for n in (tuner, peer, state['controller']):
         if n is not None:
