@@ -19,7 +19,6 @@ Writes runs/bench/ga.json and prints a table.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -31,6 +30,8 @@ from scipy.optimize import differential_evolution
 
 from hcs_ga_tuner import camel, improved_ga, traditional_ga
 from hcs_ga_tuner.objective import penalised_objective
+
+from bench_output import write_result
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / 'runs' / 'bench' / 'ga.json'
@@ -412,10 +413,7 @@ def main(argv=None):
                       'law_feedforward': {'enabled': law['feedforward_enabled'],
                                           'source': law['feedforward_source']},
                       'time_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    a.out.write_text(json.dumps(result, indent=2))
-    print(table(result))
-    print(f'\nwrote {a.out}')
+    write_result(a.out, result, table(result))
     return 0
 
 

@@ -31,6 +31,8 @@ import numpy as np
 
 from hcs_sim_tools.graph import Graph, wait_for
 
+from bench_output import write_result
+
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / 'runs' / 'bench' / 'record.json'
 
@@ -192,10 +194,7 @@ def main() -> int:
         'player_timing_error_p99_ms': play['error_p99_ms'],
         'baseline': base, 'recording': rec, 'player_timing': play,
     }
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    a.out.write_text(json.dumps(result, indent=2))
-    print(table(result))
-    print(f'\nwrote {a.out}')
+    write_result(a.out, result, table(result))
     return 0
 
 
