@@ -27,6 +27,8 @@ if hcs_venv_ok; then
   . "$HCS_ROOT/install/setup.bash"
   [ "$_hcs_u" = on ] && set -u
   export AMENT_PREFIX_PATH="$HCS_ROOT/install:$VIRTUAL_ENV"
+  # the hcs command (src/hcs_cli; colcon installs its console script there)
+  case ":$PATH:" in *":$HCS_ROOT/install/lib/hcs_cli:"*) ;; *) export PATH="$HCS_ROOT/install/lib/hcs_cli:$PATH";; esac
   # stale Fast DDS shared-memory files of SIGKILLed processes break later graphs
   python -m hcs_sim_tools.dds_shm -v || true
 fi

@@ -1,0 +1,1 @@
+"""hcs: one console command whose verbs mirror ros2cli."""
