@@ -1,7 +1,9 @@
 """The README's main job, end to end: ./scripts/demo.sh runs the real multi-process
 graph (plant -> CAN -> drivers -> controller -> CAN -> plant), records every topic to
 MCAP and writes the report. The MCAP is read back with the independent `rosbags`
-reader, using only the type definitions stored inside the file."""
+reader, using only the type definitions stored inside the file. Each run writes a
+folder of its own: a second run leaves the first one's files as they were, and
+--out refuses a folder that holds a run."""
 from __future__ import annotations
 
 import json
@@ -29,16 +31,25 @@ EXPECTED_TOPICS = {
 }
 
 
-@pytest.fixture(scope='module')
-def demo_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp('demo')
+def demo(*args, timeout=300):
     env = dict(os.environ)
     env.pop('ROS_DOMAIN_ID', None)  # the demo takes a free domain of its own
     env.pop('HCS_DOMAIN_FD', None)
-    proc = subprocess.run(
-        [str(repo_root() / 'scripts' / 'demo.sh'), '--duration', str(DURATION_S), '--out', str(out)],
-        env=env, cwd=repo_root(), capture_output=True, text=True, timeout=300)
-    return proc, out
+    return subprocess.run([str(repo_root() / 'scripts' / 'demo.sh'), *map(str, args)],
+                          env=env, cwd=repo_root(), capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope='module')
+def runs(tmp_path_factory):
+    return tmp_path_factory.mktemp('runs')
+
+
+@pytest.fixture(scope='module')
+def demo_run(runs):
+    proc = demo('--duration', DURATION_S, '--runs', runs)
+    latest = runs / 'latest'
+    assert latest.is_symlink(), proc.stdout[-4000:] + proc.stderr[-4000:]
+    return proc, latest.resolve()
 
 
 def read_bag(path: Path):
@@ -139,3 +150,28 @@ def test_summary_recomputes_from_the_bag(demo_run):
     deck = np.array([m.target_deck_vz_mps for m in truth])[mask]
     ratio = metrics.compensation_ratio(rel, sp_tr[mask], tip, deck)
     assert summary['compensation_ratio'] == pytest.approx(ratio, abs=0.02)
+
+
+def test_a_second_run_keeps_the_first(demo_run, runs):
+    """A second (short) run gets a folder of its own and runs/latest moves to it; the
+    first run's files are byte for byte what they were. --out on a folder that holds
+    a run is refused before anything starts."""
+    _proc, first = demo_run
+    before = {p.relative_to(first): p.read_bytes() for p in first.rglob('*') if p.is_file()}
+    assert (first / 'run.mcap').is_file() and before
+    refused = demo('--out', first, '--duration', 1, timeout=120)
+    assert refused.returncode == 2, refused.stdout + refused.stderr
+    assert 'already holds a run' in refused.stderr and str(first) in refused.stderr, refused.stderr
+    proc = demo('--duration', 2, '--no-tuner', '--runs', runs)
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
+    second = (runs / 'latest').resolve()
+    assert second != first and second.parent == first.parent
+    assert (second / 'run.mcap').is_file() and (second / 'summary.json').is_file()
+    after = {p.relative_to(first): p.read_bytes() for p in first.rglob('*') if p.is_file()}
+    assert after == before
+
+
+def test_unknown_scenario_exits_2_with_the_valid_names():
+    proc = demo('--scenario', 'no_such_sea', timeout=60)
+    assert proc.returncode == 2
+    assert "unknown scenario 'no_such_sea'" in proc.stderr and 'paper_case1' in proc.stderr

@@ -122,6 +122,12 @@ class GraphSpec:
             self.node(n)
         return replace(self, nodes=tuple(n for n in self.nodes if n.name not in names))
 
+    def only(self, *names: str) -> 'GraphSpec':
+        """The spec with just these nodes (in spec order)."""
+        for n in names:
+            self.node(n)
+        return replace(self, nodes=tuple(n for n in self.nodes if n.name in names))
+
     def describe(self) -> str:
         lines = []
         for name in self.start_order():

@@ -1,20 +1,18 @@
 """Waits for a graph's readiness signals (graph_spec.Ready) on its domain, in the
-caller's process: its own rclpy context, subscriptions to the signal topics (raw,
-nothing deserialised but /diagnostics), a client per signal service. Everything is
-torn down once the signals are seen, so the waiter adds no load to the running graph."""
+caller's process: a Probe (its own rclpy context and spinning thread) with
+/diagnostics for the diagnostic signals, raw subscriptions (nothing deserialised) to
+the signal topics and a client per signal service. All of it is torn down once the
+signals are seen, so the waiter adds no load to the running graph."""
 from __future__ import annotations
 
 import importlib
-import os
 import threading
 import time
 
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from hcs_common import paths
 from hcs_sim_tools.graph_spec import Ready
+from hcs_sim_tools.probe import Probe
 
 
 def _interface(type_name: str):
@@ -25,67 +23,36 @@ def _interface(type_name: str):
 
 class SignalWaiter:
     def __init__(self, domain_id: int, signals: list[Ready], name: str = 'hcs_readiness'):
-        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-        os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', str(paths.fastdds_profile()))
         self.signals = list(dict.fromkeys(signals))
+        diag = any(s.kind == 'diagnostic' for s in self.signals)
+        self.probe = Probe(domain_id, name=name, topics=('diagnostics',) if diag else ())
         self._seen: set[Ready] = set()
         self._lock = threading.Lock()
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node(name, context=self.context)
         # best effort matches reliable and best-effort publishers alike
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
         self._clients = {}
-        diag = [s for s in self.signals if s.kind == 'diagnostic']
         for sig in self.signals:
             if sig.kind == 'topic':
-                self.node.create_subscription(_interface(sig.type), sig.name,
-                                              lambda _m, s=sig: self._see(s), qos, raw=True)
+                self.probe.node.create_subscription(_interface(sig.type), sig.name,
+                                                    lambda _m, s=sig: self._see(s), qos, raw=True)
             elif sig.kind == 'service':
-                self._clients[sig] = self.node.create_client(_interface(sig.type), sig.name)
-        if diag:
-            from diagnostic_msgs.msg import DiagnosticArray
-            names = {s.name: s for s in diag}
-
-            def on_diag(arr):
-                for st in arr.status:
-                    if st.name in names:
-                        self._see(names[st.name])
-            self.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, qos)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, daemon=True, name='readiness-spin')
-        self._thread.start()
-
-    def _spin(self):
-        while not self._stop.is_set():
-            try:
-                self.executor.spin_once(timeout_sec=0.05)
-            except Exception:  # noqa: BLE001 - shutdown races end the spin
-                return
+                self._clients[sig] = self.probe.node.create_client(_interface(sig.type), sig.name)
 
     def _see(self, sig: Ready):
         with self._lock:
             self._seen.add(sig)
 
     def missing(self) -> list[Ready]:
-        for sig, client in self._clients.items():
-            if client.service_is_ready():
+        for sig in self.signals:
+            if sig.kind == 'diagnostic' and sig.name in self.probe.diag_times:
+                self._see(sig)
+            elif sig.kind == 'service' and self._clients[sig].service_is_ready():
                 self._see(sig)
         with self._lock:
             return [s for s in self.signals if s not in self._seen]
 
     def close(self):
-        self._stop.set()
-        self._thread.join(5.0)
-        try:
-            self.executor.shutdown(timeout_sec=1.0)
-        except Exception:  # noqa: BLE001
-            pass
-        self.node.destroy_node()
-        if self.context.ok():
-            rclpy.shutdown(context=self.context)
+        self.probe.close()
 
 
 def _tail(graph, name: str, n: int = 1500) -> str:

@@ -54,6 +54,10 @@ def test_variants():
                      can_rt_priority=0).can_rt_priority == 0
     only_ctrl = hcs_graph(plant=False, tuner=False, recorder=False, operator=False).without(*d.names)
     assert only_ctrl.names == ('controller',) and not only_ctrl.needs_can
+    two = hcs_graph().only('controller', 'plant_sim')
+    assert two.names == ('plant_sim', 'controller')      # spec order, not argument order
+    with pytest.raises(KeyError, match="no node 'plant'"):
+        hcs_graph().only('plant')
 
 
 def test_overrides_merge_and_come_last():
