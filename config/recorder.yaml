@@ -2,7 +2,8 @@
 # install/lib/hcs_bag/recorder --ros-args --params-file config/recorder.yaml -p output:=runs/x/run.mcap
 recorder:
   ros__parameters:
-    output: runs/latest/run.mcap   # split files get _1, _2, ... suffixes
+    output: runs/latest/run.mcap   # split files get _1, _2, ... suffixes; a taken name is never
+                                   # overwritten: the run goes to run.1.mcap, run.2.mcap, ...
     include: ".*"                  # regex, full match on the topic name
     exclude: ""                    # regex, full match; empty = record everything included
     discovery_period_s: 0.5        # late topics are picked up within this period

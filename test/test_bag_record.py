@@ -172,3 +172,57 @@ def test_full_disk_reports_and_rest_of_graph_unaffected(tmp_path):
                 errors.append({kv.key: kv.value for kv in st.values} | {'message': st.message})
     assert errors, 'recorder reported ERROR on /diagnostics'
     assert int(errors[-1]['disk_errors']) >= 1 and '/dev/full' in errors[-1]['message']
+
+
+def test_recorder_restarted_over_its_crashed_recording_keeps_it(tmp_path):
+    """A supervisor restarts a SIGKILLed recorder with the same output: the crashed file is
+    left byte-identical (and recoverable), the new run goes to run.1.mcap and says so in
+    its log and on /diagnostics."""
+    import hashlib
+    import time
+    out = tmp_path / 'run.mcap'
+    with Graph(tmp_path / 'logs') as g:
+        pub = _pub(g, 'pub', tmp_path / 'p.json', '--prefix', '/rec/r', '--topics', '1',
+                   '--type', 'string', '--rate', '100', '--duration', '30')
+        rec = _recorder(g, out, chunk_duration_s=0.5)
+        wait_for(_recording_topics(rec, ['/rec/r0']), TIMEOUT, what='first recorder subscribed')
+        wait_for(lambda: out.exists() and out.stat().st_size > 5_000, TIMEOUT, what='data on disk')
+        rec.signal(signal.SIGKILL)
+        wait_for(lambda: not rec.alive(), 10, what='recorder killed')
+        crashed = hashlib.sha256(out.read_bytes()).hexdigest()
+        size = out.stat().st_size
+        rec2 = g.start('hcs_bag', 'recorder', 'recorder.yaml',
+                       {'output': str(out), 'include': '/rec/.*|/diagnostics', 'chunk_duration_s': 0.5},
+                       name='recorder_restarted')
+        new = tmp_path / 'run.1.mcap'
+        wait_for(lambda: f'{out} exists (an earlier recording, left as it is): recording to {new} '
+                         f'instead' in rec2.log_text(), TIMEOUT, what='the restarted recorder to say so')
+        wait_for(_recording_topics(rec2, ['/rec/r0', '/diagnostics']), TIMEOUT,
+                 what='restarted recorder subscribed')
+        t_end = time.monotonic() + 3.0   # >= 2 diagnostics periods recorded
+        wait_for(lambda: time.monotonic() > t_end and new.exists() and new.stat().st_size > 5_000,
+                 TIMEOUT, what='the new recording to grow')
+        rec2.signal(signal.SIGINT)
+        wait_for(lambda: not rec2.alive(), 30, what='restarted recorder to finish')
+        assert rec2.proc.returncode == 0 and 'Traceback' not in rec2.log_text(), rec2.log_text()[-3000:]
+        pub.signal(signal.SIGINT)
+    assert hashlib.sha256(out.read_bytes()).hexdigest() == crashed and out.stat().st_size == size
+    res = recover(str(out), str(tmp_path / 'fixed.mcap'))     # the crashed run is still there
+    assert res.messages > 0
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    counts, recorder_status = {}, []
+    with AnyReader([new], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        for conn, _, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic == '/diagnostics':
+                for st in deserialize_message(raw, DiagnosticArray).status:
+                    if st.name == 'recorder':
+                        recorder_status.append((st.level, {kv.key: kv.value for kv in st.values}))
+    assert counts.get('/rec/r0', 0) > 100
+    assert recorder_status, 'the restarted recorder recorded its own /diagnostics'
+    level, values = recorder_status[-1]
+    assert level == b'\x01' and values['existing_files_kept'] == '1'   # WARN
+    assert values['last_existing_file'] == str(out) and values['output'] == str(new)

@@ -9,7 +9,12 @@
 - a ``rosbag2`` metadata record (``serialized_metadata``, rosbag2 metadata version 8)
   written on close of each file;
 - split into ``NAME_1.mcap``, ``NAME_2.mcap``, ... by size and/or duration (0 = off); each
-  file is self-contained (its own schemas and channels).
+  file is self-contained (its own schemas and channels);
+- never overwrites: every file is created exclusively (``O_EXCL``). When the name is
+  taken by a file (a recording a crashed recorder left behind, to be recovered) the writer takes
+  the first free ``NAME.1.mcap``, ``NAME.2.mcap``, ... instead (its splits follow the new
+  name) and lists (wanted, used) in ``renamed``. A device or FIFO (``/dev/full``) holds
+  no recording and is written as named.
 """
 from __future__ import annotations
 
@@ -42,6 +47,24 @@ class FileStats:
     per_topic: dict = field(default_factory=dict)
 
 
+def _existing_kind(path: str) -> str:
+    """'file' (a regular file or a symlink: to be kept), 'directory' or 'device'."""
+    import stat
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return 'file'          # a dangling symlink: the name is taken all the same
+    if stat.S_ISDIR(mode):
+        return 'directory'
+    return 'file' if stat.S_ISREG(mode) else 'device'
+
+
+def numbered_path(path: str, n: int) -> str:
+    """``run.mcap`` -> ``run.<n>.mcap``: the n-th alternative to a taken name."""
+    root, ext = os.path.splitext(path)
+    return f'{root}.{n}{ext or ".mcap"}'
+
+
 def split_path(base: str, index: int) -> str:
     if index == 0:
         return base
@@ -57,6 +80,8 @@ class BagWriter:
         if chunk_duration_s <= 0:
             raise ValueError('chunk_duration_s must be > 0')
         self.base_path = path
+        self.requested_path = path
+        self.renamed: list[tuple[str, str]] = []   # (taken name, the name written instead)
         self.chunk_size = int(chunk_size)
         self.chunk_duration_ns = int(chunk_duration_s * 1e9)
         # a chunk closes at 90 % of its duration: with poll() called every 10 % (the
@@ -91,12 +116,41 @@ class BagWriter:
     def current_path(self) -> str:
         return self.files[-1].path if self.files else self.base_path
 
-    def _open(self, index: int) -> None:
-        path = split_path(self.base_path, index)
-        d = os.path.dirname(os.path.abspath(path))
-        self.files.append(FileStats(path))
+    def _create(self, index: int):
+        """(path, stream) of a new file for split `index`, created exclusively: a taken
+        name is never opened for writing (see the module docstring)."""
+        wanted = split_path(self.base_path, index)
+        d = os.path.dirname(os.path.abspath(wanted))
         self._guard('cannot create', os.makedirs, d, 0o777, True)
-        self._stream = self._guard('cannot open', open, path, 'wb')
+        n = 0
+        while True:
+            if n == 0:
+                path = wanted
+            elif index == 0:
+                self.base_path = numbered_path(self.requested_path, n)
+                path = self.base_path
+            else:
+                path = numbered_path(wanted, n)
+            try:
+                stream = open(path, 'xb')
+            except FileExistsError:
+                kind = _existing_kind(path)
+                if kind == 'device':   # /dev/full, a FIFO: no recording there to keep
+                    stream = self._guard('cannot open', open, path, 'wb')
+                    return path, stream
+                if kind == 'directory':
+                    raise BagWriteError(21, f'cannot open {path}: is a directory') from None
+                n += 1
+                continue
+            except OSError as exc:
+                raise BagWriteError(exc.errno, f'cannot open {path}: {exc.strerror or exc}') from exc
+            if path != wanted:
+                self.renamed.append((wanted, path))
+            return path, stream
+
+    def _open(self, index: int) -> None:
+        path, self._stream = self._create(index)
+        self.files.append(FileStats(path))
         # chunk closing is ours (size and age), so the mcap writer's own limit is off
         self._writer = Writer(self._stream, chunk_size=1 << 62, compression=self.compression)
         self._guard('cannot write', self._writer.start, PROFILE, LIBRARY)

@@ -5,7 +5,10 @@ with ``raw=True`` and a QoS adapted to the publishers' offers, and writes the CD
 unchanged: log time = receive time, publish time = the header stamp when the message
 starts with one, else the receive time. Chunks close after ``chunk_duration_s`` so a
 SIGKILL loses at most that much (``recover`` restores the rest). SIGINT/SIGTERM finish
-the file. Reports on /diagnostics: messages, bytes, drops (middleware message-lost
+the file. It never overwrites: when the output (or a split) exists, for instance the
+file of a crashed run a supervisor restarted it over, it records to ``NAME.1.mcap``,
+``NAME.2.mcap``, ... instead and says so in its log and on /diagnostics (WARN,
+existing_files_kept). Reports on /diagnostics: messages, bytes, drops (middleware message-lost
 events + messages not written after a disk error), disk errors; on a write error (full
 disk) it reports ERROR, closes what it has and stops writing, the rest of the graph is
 unaffected.
@@ -87,7 +90,9 @@ class Recorder(Node):
         self.create_timer(p['discovery_period_s'], self.discover)
         self.create_timer(p['chunk_duration_s'] / 10, self.poll)
         self.diag = DiagnosticsPublisher(self, self.collect, p['diagnostics_period_s'])
-        self.get_logger().info(f'recording to {p["output"]} (include {p["include"]!r}, '
+        self._renames_logged = 0
+        self._log_renames()
+        self.get_logger().info(f'recording to {self.writer.current_path} (include {p["include"]!r}, '
                                f'exclude {p["exclude"]!r}, chunks <= {p["chunk_duration_s"]} s)')
         self.discover()
 
@@ -167,9 +172,18 @@ class Recorder(Node):
                 self._disk_error(exc)
         return cb
 
+    def _log_renames(self):
+        """One warning per file name the writer found taken (BagWriter never overwrites)."""
+        for wanted, used in self.writer.renamed[self._renames_logged:]:
+            self.get_logger().warning(f'{wanted} exists (an earlier recording, left as it is): '
+                                      f'recording to {used} instead')
+        self._renames_logged = len(self.writer.renamed)
+
     def poll(self):
         if self.writer.closed:
             return
+        if len(self.writer.renamed) != self._renames_logged:
+            self._log_renames()
         try:
             self.writer.poll()
         except BagWriteError as exc:
@@ -199,12 +213,17 @@ class Recorder(Node):
             level, msg = ERROR, f'recording stopped: {self.last_error}'
         elif drops or self.skipped:
             level, msg = WARN, f'{drops} dropped, {len(self.skipped)} topics not recorded'
+        elif w.renamed:
+            level, msg = WARN, (f'recording to {w.current_path}: {w.renamed[-1][0]} existed '
+                                f'(not overwritten)')
         else:
             level, msg = OK, f'recording {len(self.subs)} topics'
         values = {'output': w.current_path, 'files': len(w.files), 'topics': len(self.subs),
                   'messages': w.total_messages, 'bytes': w.total_bytes, 'received': self.received,
                   'msgs_per_s': round(self._rate, 1), 'drops': drops, 'message_lost_events': self.lost,
                   'not_written': self.not_written, 'disk_errors': self.disk_errors,
+                  'existing_files_kept': len(w.renamed),
+                  'last_existing_file': w.renamed[-1][0] if w.renamed else '',
                   **parameter_counters(self)}
         for topic, why in self.skipped.items():
             values[f'skipped {topic}'] = why
