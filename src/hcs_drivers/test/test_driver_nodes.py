@@ -7,6 +7,7 @@ import math
 import os
 import threading
 import time
+import types
 import uuid
 
 import can
@@ -23,6 +24,8 @@ from hcs_can.codec import CanCodec  # noqa: E402
 from hcs_sim_tools.graph import allocate_domain_id  # noqa: E402
 from hcs_drivers.servo_frames import MODE_ENUM  # noqa: E402
 from hcs_controller.nodes import single_process  # noqa: E402
+from hcs_common.ros_helpers import OK, WARN  # noqa: E402
+from hcs_drivers.nodes.driver_base import CanDriverNode  # noqa: E402
 from hcs_drivers.nodes.servo_driver import ServoDriver  # noqa: E402
 from hcs_drivers.nodes.winch_sensor_driver import WinchSensorDriver  # noqa: E402
 
@@ -174,3 +177,13 @@ def test_single_process_loads_node_yamls_before_the_callers_files():
     assert argv[-2:] == ['-p', 'a:=1']
     argv = single_process.with_node_yamls(['single_process'])
     assert argv[1] == '--ros-args' and argv.count('--params-file') == 4
+
+
+def test_sample_diagnostics_warn_only_for_invalid_samples_since_the_last_report():
+    node = types.SimpleNamespace(_last_invalid=0)
+    report = CanDriverNode.sample_diagnostics
+    assert report(node, 'MRU', {'invalid_samples': 0}, 3) == (OK, '', {'invalid_samples': 0, 'published': 3})
+    level, message, st = report(node, 'MRU', {'invalid_samples': 2}, 4)
+    assert level == WARN and message == '2 invalid MRU samples (stale parts or status bits)'
+    assert st == {'invalid_samples': 2, 'published': 4}
+    assert report(node, 'MRU', {'invalid_samples': 2}, 5)[0] == OK

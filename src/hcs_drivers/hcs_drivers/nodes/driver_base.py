@@ -101,6 +101,7 @@ class CanDriverNode(Node):
                 f'({self.bus.last_error}); retrying')
         self._was_connected = self.bus.connected
         self._last_rejected = 0
+        self._last_invalid = 0
         self.diagnostics = DiagnosticsPublisher(self, self._collect, p['diagnostics_period_s'])
         self.realtime_priority = p['realtime_priority']
         self.realtime_status = 'not applied'
@@ -160,6 +161,17 @@ class CanDriverNode(Node):
     def extra_diagnostics(self) -> tuple[int, str, dict]:
         """(level, message, values) of the subclass; OK/'' by default."""
         return OK, '', {}
+
+    def sample_diagnostics(self, what: str, assembler_stats: dict, published: int) -> tuple[int, str, dict]:
+        """extra_diagnostics() of a driver that assembles samples: the assembler's counters
+        and `published`; WARN when samples were invalid (stale parts or status bits)
+        since the last report."""
+        st = dict(assembler_stats, published=published)
+        new_invalid = st['invalid_samples'] - self._last_invalid
+        self._last_invalid = st['invalid_samples']
+        if new_invalid:
+            return WARN, f'{new_invalid} invalid {what} samples (stale parts or status bits)', st
+        return OK, '', st
 
     def _collect(self):
         values = {'interface': self.params['can_interface'], 'channel': self.params['can_channel'],

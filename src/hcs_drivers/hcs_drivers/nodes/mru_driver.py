@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from hcs_msgs.msg import MruMotion
 
-from hcs_common.ros_helpers import OK, WARN, param, run_nodes
+from hcs_common.ros_helpers import param, run_nodes
 
 from hcs_drivers.mru_frames import FRAMES, MruAssembler
 from hcs_drivers.nodes.driver_base import PUB_QOS, CanDriverNode, fill_message, tune_process_for_latency
@@ -28,7 +28,6 @@ class MruDriver(CanDriverNode):
         self.assembler = MruAssembler(self.params['stale_after_frames'])
         self.pub = self.create_publisher(MruMotion, '/hcs/mru/motion', PUB_QOS)
         self.published = 0
-        self._last_invalid = 0
         self.start_rx()
 
     def on_frame(self, dec, stamp, t_s):
@@ -40,13 +39,7 @@ class MruDriver(CanDriverNode):
         self.published += 1
 
     def extra_diagnostics(self):
-        st = self.assembler.stats()
-        st['published'] = self.published
-        new_invalid = st['invalid_samples'] - self._last_invalid
-        self._last_invalid = st['invalid_samples']
-        if new_invalid:
-            return WARN, f'{new_invalid} invalid MRU samples (stale parts or status bits)', st
-        return OK, '', st
+        return self.sample_diagnostics('MRU', self.assembler.stats(), self.published)
 
 
 def main(args=None):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from hcs_msgs.msg import EStop, WinchState
 
-from hcs_common.ros_helpers import ERROR, OK, WARN, param, run_nodes
+from hcs_common.ros_helpers import ERROR, param, run_nodes
 
 from hcs_drivers.winch_frames import FRAMES, EStopSample, WinchAssembler, estop_fail_safe
 from hcs_drivers.nodes.driver_base import PUB_QOS, CanDriverNode, fill_message, tune_process_for_latency
@@ -36,7 +36,6 @@ class WinchSensorDriver(CanDriverNode):
         self.published = 0
         self.estop_active_frames = 0
         self.estop_active = False
-        self._last_invalid = 0
         self.start_rx()
 
     def on_frame(self, dec, stamp, t_s):
@@ -61,16 +60,11 @@ class WinchSensorDriver(CanDriverNode):
         self.published += 1
 
     def extra_diagnostics(self):
-        st = self.assembler.stats()
-        st.update(published=self.published, estop_active=self.estop_active,
-                  estop_active_frames=self.estop_active_frames)
-        new_invalid = st['invalid_samples'] - self._last_invalid
-        self._last_invalid = st['invalid_samples']
+        level, message, st = self.sample_diagnostics('winch', self.assembler.stats(), self.published)
+        st.update(estop_active=self.estop_active, estop_active_frames=self.estop_active_frames)
         if self.estop_active:
             return ERROR, 'E-stop active', st
-        if new_invalid:
-            return WARN, f'{new_invalid} invalid winch samples (stale parts or status bits)', st
-        return OK, '', st
+        return level, message, st
 
 
 def main(args=None):
