@@ -36,27 +36,9 @@ from hcs_plant_sim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / 'runs' / 'bench' / 'plant.json'
-
-
-class PiLaw:
-    """Local proportional-integral law (the benchmark does not depend on hcs_controller)."""
-
-    def __init__(self, kp, ki, n, setpoint, ramp):
-        self.kp, self.ki, self.n, self.sp, self.ramp = kp, ki, n, setpoint, ramp
-
-    def reset(self):
-        self.i = np.zeros(self.n)
-        self.r = 0.0
-
-    def step(self, sensors, dt_s, mode):
-        if mode != 'COMPENSATING':
-            self.i[:] = 0.0
-            return np.zeros(self.n)
-        st = self.ramp * dt_s
-        self.r += min(max(self.sp - self.r, -st), st)
-        e = self.r - sensors['relative_velocity_mps']
-        self.i += e * dt_s
-        return np.clip(self.kp * e + self.ki * self.i, -1.0, 1.0)
+# the plant tests' local PI law and run figures (the benchmark does not depend on hcs_controller)
+sys.path.insert(0, str(ROOT / 'src' / 'hcs_plant_sim' / 'test'))
+from plant_test_helpers import PiLaw, figures  # noqa: E402
 
 
 def baseline_op_ns(reps=50000):
@@ -141,18 +123,6 @@ def ivp_compare(sc, dur, seg=0.05):
     return wall_ref / wall_ours, wall_ours, wall_ref, dict(zip(keys, dev.tolist())), dict(zip(keys, rng.tolist()))
 
 
-def _figures(r, sc):
-    from hcs_common.metrics import compensating_window, compensation_ratio, rms
-    m = compensating_window(r.t_s, r.compensating[0])
-    tr = {k: v[0][m] for k, v in r.truth.items()}
-    return {
-        'compensation_ratio': float(compensation_ratio(tr['relative_velocity_mps'], sc.setpoint_mps,
-                                                       tr['crane_tip_vz_mps'], tr['target_deck_vz_mps'])),
-        'rms_error_mps': float(rms(tr['relative_velocity_mps'] - sc.setpoint_mps)),
-        'max_tension_n': float(np.max(tr['rope_tension_n'])),
-    }
-
-
 def convergence(names, dur):
     """Scenario figures at physics steps 5 ms and 2.5 ms (control 5 ms), with the
     controller's own law and config/controller.yaml gains when hcs_controller is
@@ -177,7 +147,7 @@ def convergence(names, dur):
                 law = HeaveControlLaw(st, n=1)
             else:
                 law = PiLaw(0.3, 0.3, 1, sc.setpoint_mps, sc.setpoint_ramp_mps2)
-            figs[h] = _figures(run_closed_loop(sc, law, 1, duration_s=dur, max_step_s=h), sc)
+            figs[h] = figures(run_closed_loop(sc, law, 1, duration_s=dur, max_step_s=h), sc)
         out[name] = {k: {'h5ms': figs[0.005][k], 'h2_5ms': figs[0.0025][k],
                          'rel_change': abs(figs[0.005][k] - figs[0.0025][k]) / abs(figs[0.0025][k])}
                      for k in figs[0.005]}

@@ -1,6 +1,7 @@
-"""Shared helpers of the hcs_plant_sim unit tests (no ROS)."""
+"""Shared helpers of the hcs_plant_sim unit tests and scripts/bench/plant.py (no ROS)."""
 import numpy as np
 
+from hcs_common.metrics import compensating_window, compensation_ratio, rms
 from hcs_plant_sim.scenario import validate_scenario
 
 
@@ -18,7 +19,8 @@ def make_scenario(**kw):
 
 
 class PiLaw:
-    """Tiny local proportional-integral law on the relative velocity (tests only)."""
+    """Tiny local proportional-integral law on the relative velocity, so that the plant's
+    tests and benchmark do not depend on hcs_controller."""
 
     def __init__(self, kp, ki, n=1, setpoint=0.0, ramp=0.15):
         self.kp, self.ki, self.n, self.sp, self.ramp = kp, ki, n, setpoint, ramp
@@ -37,3 +39,17 @@ class PiLaw:
         e = self.r - sensors['relative_velocity_mps']
         self.i += e * dt_s
         return np.clip(self.kp * e + self.ki * self.i, -1.0, 1.0)
+
+
+def figures(r, sc) -> dict:
+    """Scenario figures of plant 0 of a run_closed_loop result over the compensating
+    window (hcs_common.metrics)."""
+    m = compensating_window(r.t_s, r.compensating[0])
+    tr = {k: v[0][m] for k, v in r.truth.items()}
+    return {
+        'compensation_ratio': float(compensation_ratio(tr['relative_velocity_mps'], sc.setpoint_mps,
+                                                       tr['crane_tip_vz_mps'], tr['target_deck_vz_mps'])),
+        'rms_error_mps': float(rms(tr['relative_velocity_mps'] - sc.setpoint_mps)),
+        'max_tension_n': float(np.max(tr['rope_tension_n'])),
+        'rms_rope_speed_mps': float(rms(tr['rope_speed_mps'])),
+    }

@@ -5,9 +5,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from plant_test_helpers import PiLaw  # noqa: E402
+from plant_test_helpers import PiLaw, figures  # noqa: E402
 
-from hcs_common.metrics import compensating_window, compensation_ratio, rms  # noqa: E402
 from hcs_plant_sim.closed_loop import run_closed_loop  # noqa: E402
 from hcs_plant_sim.plant import BatchPlant  # noqa: E402
 from hcs_plant_sim.scenario import load_scenario  # noqa: E402
@@ -57,22 +56,10 @@ def test_truth_consistency_payload_z_is_integral_of_vz():
     assert np.all(np.isfinite(np.concatenate([v.ravel().astype(float) for v in r.truth.values()])))
 
 
-def _figures(r, sc):
-    m = compensating_window(r.t_s, r.compensating[0])
-    tr = {k: v[0][m] for k, v in r.truth.items()}
-    return {
-        'compensation_ratio': float(compensation_ratio(tr['relative_velocity_mps'], sc.setpoint_mps,
-                                                       tr['crane_tip_vz_mps'], tr['target_deck_vz_mps'])),
-        'rms_error_mps': float(rms(tr['relative_velocity_mps'] - sc.setpoint_mps)),
-        'max_tension_n': float(np.max(tr['rope_tension_n'])),
-        'rms_rope_speed_mps': float(rms(tr['rope_speed_mps'])),
-    }
-
-
 def test_convergence_halving_the_step():
     for name in ('paper_case1', 'paper_case2'):
         sc = load_scenario(name)
-        f1 = _figures(_run(sc, 0.005), sc)
-        f2 = _figures(_run(sc, 0.0025), sc)
+        f1 = figures(_run(sc, 0.005), sc)
+        f2 = figures(_run(sc, 0.0025), sc)
         for k in f1:
             assert abs(f1[k] - f2[k]) <= 0.005 * abs(f2[k]), (name, k, f1[k], f2[k])

@@ -11,14 +11,16 @@ from hcs_plant_sim.plant import BatchPlant
 from hcs_plant_sim.scenario import load_scenario
 
 
-def _write(tmp_path, name, data):
-    p = tmp_path / name
-    p.write_text(yaml.safe_dump(data))
-    return p
-
-
-def _plant():
-    return yaml.safe_load((config_dir() / 'plant.yaml').read_text())
+def _assert_rejected(tmp_path, shipped, mutate, load, key):
+    """The shipped YAML `shipped` (under config/), changed by `mutate`, is refused by
+    `load` with a ConfigError naming the key and the file."""
+    d = yaml.safe_load((config_dir() / shipped).read_text())
+    mutate(d)
+    p = tmp_path / (config_dir() / shipped).name
+    p.write_text(yaml.safe_dump(d))
+    with pytest.raises(ConfigError) as ei:
+        load(p)
+    assert key in str(ei.value) and str(p) in str(ei.value)
 
 
 @pytest.mark.parametrize('mutate, key', [
@@ -30,16 +32,7 @@ def _plant():
     (lambda d: d['crane_vessel'].update(crane_tip_m=[1.0, 2.0]), 'crane_vessel.crane_tip_m'),
 ])
 def test_bad_plant_yaml(tmp_path, mutate, key):
-    d = _plant()
-    mutate(d)
-    p = _write(tmp_path, 'plant.yaml', d)
-    with pytest.raises(ConfigError) as ei:
-        load_plant_params(p)
-    assert key in str(ei.value) and str(p) in str(ei.value)
-
-
-def _scenario():
-    return yaml.safe_load((config_dir() / 'scenarios' / 'paper_case1.yaml').read_text())
+    _assert_rejected(tmp_path, 'plant.yaml', mutate, load_plant_params, key)
 
 
 @pytest.mark.parametrize('mutate, key', [
@@ -55,12 +48,7 @@ def _scenario():
     (lambda d: d.update(plant_overrides={'winch': {'drum_radius_m': -0.5}}), 'plant_overrides.winch.drum_radius_m'),
 ])
 def test_bad_scenario_yaml(tmp_path, mutate, key):
-    d = _scenario()
-    mutate(d)
-    p = _write(tmp_path, 'paper_case1.yaml', d)
-    with pytest.raises(ConfigError) as ei:
-        load_scenario(p)
-    assert key in str(ei.value) and str(p) in str(ei.value)
+    _assert_rejected(tmp_path, 'scenarios/paper_case1.yaml', mutate, load_scenario, key)
 
 
 def test_unknown_scenario_name_lists_valid_names():
