@@ -11,7 +11,9 @@
 - split into ``NAME_1.mcap``, ``NAME_2.mcap``, ... by size and/or duration (0 = off); each
   file is self-contained (its own schemas and channels);
 - never overwrites: every file is created exclusively (``O_EXCL``). When the name is
-  taken by a file (a recording a crashed recorder left behind, to be recovered) the writer takes
+  taken by a file, ``if_exists='refuse'`` (the default) is a BagWriteError naming it;
+  with ``'rename'`` (the recorder: a recording a crashed recorder left behind, to be
+  recovered, is in the way) the writer takes
   the first free ``NAME.1.mcap``, ``NAME.2.mcap``, ... instead (its splits follow the new
   name) and lists (wanted, used) in ``renamed``. A device or FIFO (``/dev/full``) holds
   no recording and is written as named.
@@ -47,6 +49,9 @@ class FileStats:
     per_topic: dict = field(default_factory=dict)
 
 
+IF_EXISTS = ('refuse', 'rename')   # what BagWriter does when a file name is taken
+
+
 def _existing_kind(path: str) -> str:
     """'file' (a regular file or a symlink: to be kept), 'directory' or 'device'."""
     import stat
@@ -76,9 +81,12 @@ class BagWriter:
     def __init__(self, path: str, *, chunk_size: int = 1 << 20, chunk_duration_s: float = 1.0,
                  compression: str = 'zstd', max_file_size_bytes: int = 0,
                  max_file_duration_s: float = 0.0, fsync: bool = False,
-                 ros_distro: str = 'jazzy', clock=time.monotonic_ns):
+                 ros_distro: str = 'jazzy', clock=time.monotonic_ns, if_exists: str = 'refuse'):
         if chunk_duration_s <= 0:
             raise ValueError('chunk_duration_s must be > 0')
+        if if_exists not in IF_EXISTS:
+            raise ValueError(f'if_exists must be one of {", ".join(IF_EXISTS)}, got {if_exists!r}')
+        self.if_exists = if_exists
         self.base_path = path
         self.requested_path = path
         self.renamed: list[tuple[str, str]] = []   # (taken name, the name written instead)
@@ -140,6 +148,9 @@ class BagWriter:
                     return path, stream
                 if kind == 'directory':
                     raise BagWriteError(21, f'cannot open {path}: is a directory') from None
+                if self.if_exists == 'refuse':
+                    raise BagWriteError(17, f'{path} exists: not overwritten (a recording is never '
+                                            f'replaced; choose another name)') from None
                 n += 1
                 continue
             except OSError as exc:

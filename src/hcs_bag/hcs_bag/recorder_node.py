@@ -73,7 +73,8 @@ class Recorder(Node):
             self.writer = BagWriter(p['output'], chunk_size=p['chunk_size_bytes'],
                                     chunk_duration_s=p['chunk_duration_s'], compression=p['compression'],
                                     max_file_size_bytes=p['max_file_size_bytes'],
-                                    max_file_duration_s=p['max_file_duration_s'], fsync=p['fsync'])
+                                    max_file_duration_s=p['max_file_duration_s'], fsync=p['fsync'],
+                                    if_exists='rename')
         except BagWriteError as exc:
             raise ValueError(f'parameter output: {exc}') from None
         self.subs = {}

@@ -1,5 +1,6 @@
-"""BagWriter never overwrites a file: a taken name gets the next free NAME.<n>.mcap, the
-old file stays byte-identical, the new one reads back with rosbags."""
+"""BagWriter never overwrites a file: a taken name is an error by default; with
+if_exists='rename' (the recorder) it gets the next free NAME.<n>.mcap, the old file stays
+byte-identical, the new one reads back with rosbags."""
 import hashlib
 
 from rclpy.serialization import serialize_message
@@ -17,7 +18,7 @@ def _write(path, n=20, **kw):
     def clock():
         t[0] += 10_000_000
         return t[0]
-    w = BagWriter(str(path), clock=clock, **kw)
+    w = BagWriter(str(path), clock=clock, if_exists='rename', **kw)
     w.add_topic(TopicInfo.from_installed('/chat', 'std_msgs/msg/String', qos_yaml([Qos()])))
     for k in range(n):
         w.write('/chat', serialize_message(String(data=str(k))), 1_000 + k)
@@ -47,6 +48,16 @@ def test_an_existing_recording_is_kept_and_the_new_one_takes_the_next_name(tmp_p
     with AnyReader([tmp_path / 'run.2.mcap'], default_typestore=get_typestore(Stores.EMPTY)) as r:
         assert [r.deserialize(raw, c.msgtype).data for c, _, raw in r.messages()] == \
             [str(k) for k in range(5)]
+
+
+def test_by_default_a_taken_name_is_an_error_naming_it(tmp_path):
+    import pytest
+    from hcs_bag.bag_writer import BagWriteError
+    (tmp_path / 'run.mcap').write_bytes(b'old')
+    with pytest.raises(BagWriteError, match='run.mcap exists: not overwritten'):
+        BagWriter(str(tmp_path / 'run.mcap'))
+    assert (tmp_path / 'run.mcap').read_bytes() == b'old'
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['run.mcap']
 
 
 def test_splits_never_overwrite_either(tmp_path):
