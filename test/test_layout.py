@@ -3,8 +3,9 @@ of simulation and test code (ROS-free and fast: modules are parsed with `ast`, n
 imported).
 
 - `ls src/` is the set of packages the README names, each with a package.xml of its name.
+- Every package is either production or one of hcs_msgs, hcs_plant_sim, hcs_sim_tools.
 - Production packages (hcs_common, hcs_can without hcs_can.sim, hcs_drivers,
-  hcs_controller, hcs_ga_tuner, hcs_bag) never import, directly or through other
+  hcs_controller, hcs_ga_tuner, hcs_bag, hcs_cli) never import, directly or through other
   modules of the tree, hcs_sim_tools, hcs_can.sim, a test module or hcs_plant_sim's node
   and emulated devices. hcs_ga_tuner may use hcs_plant_sim's physics core (its model);
   the other production packages do not import hcs_plant_sim at all.
@@ -19,7 +20,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SRC = ROOT / 'src'
 
-PRODUCTION = ('hcs_common', 'hcs_can', 'hcs_drivers', 'hcs_controller', 'hcs_ga_tuner', 'hcs_bag')
+# hcs_cli, the operator's console command, is held to the production rules too
+PRODUCTION = ('hcs_common', 'hcs_can', 'hcs_drivers', 'hcs_controller', 'hcs_ga_tuner', 'hcs_bag',
+              'hcs_cli')
+OTHER_PACKAGES = ('hcs_msgs', 'hcs_plant_sim', 'hcs_sim_tools')  # interfaces, simulation
 NOT_PRODUCTION = ('hcs_can.sim',)                  # simulation-only parts of a production package
 SIMULATION = ('hcs_sim_tools', 'hcs_can.sim')
 PLANT_SIM_SHELL = ('hcs_plant_sim.node', 'hcs_plant_sim.devices')
@@ -178,5 +182,8 @@ def test_src_holds_the_documented_packages_each_with_its_package_xml():
         assert xml.is_file(), f'src/{name} has no package.xml'
         m = re.search(r'<name>\s*([^<\s]+)\s*</name>', xml.read_text())
         assert m and m.group(1) == name, f'src/{name}/package.xml names {m and m.group(1)!r}'
+        assert name in PRODUCTION + OTHER_PACKAGES, (
+            f'src/{name} is new to test/test_layout.py: add it to PRODUCTION (the import rules '
+            'apply) or to OTHER_PACKAGES (interfaces, simulation)')
         if (SRC / name / 'setup.py').is_file():
             assert (SRC / name / name / '__init__.py').is_file(), f'src/{name}/{name}/__init__.py missing'
