@@ -19,6 +19,16 @@ controller:
     # --- output: normalised spool command, +1 = full opening hoisting
     output_limit: 1.0
     max_output_step: 0.02          # per control period: 4 /s at 200 Hz, i.e. rope acceleration <= K x 4 ~ 1 g (paying out faster than g slackens the rope)
+    # controlled stop (HOLD, STOP, FAULT, COMPENSATING -> ARMED): the rope speed command ramps
+    # to 0 at this deceleration, then the brake closes (an actuator-path fault brakes at once).
+    # Sized from the rope-slack limit of max_output_step above (the rope must not be
+    # decelerated faster than g): 30 t (Table 1) on EA 1.1e8 N (config/plant.yaml), w0 =
+    # sqrt(EA / (L m)) = 13.5 rad/s at 20 m, 2-5 % damped, so a deceleration a that starts as
+    # a step drives the payload to 2 a; the crane tip heaves on top with a_tip = f_a w^2 =
+    # 0.25 m x 1.4^2 = 0.49 m/s^2 (Table 1 case 1; case 2 0.4 x 0.7^2 = 0.20). Taut while
+    # 2 a + a_tip < g: a < (9.81 - 0.49) / 2 = 4.66 m/s^2; with a third of g kept as margin,
+    # 2 a + 0.49 <= 6.54: a = 3.0 m/s^2, a stop from full rope speed (2.97 m/s) in 1.0 s
+    stop_deceleration_mps2: 3.0
     # --- setpoint: relative velocity payload - deck, lowering < 0 (paper Table 1: 0.3 m/s)
     setpoint_mps: -0.3
     setpoint_ramp_mps2: 0.15

@@ -35,9 +35,14 @@ machine, modes.py):
                 With `open_loop` (the demo's --no-compensation baseline) it instead pays
                 the rope out at the ramped setpoint, open loop: u = r / K, no feedback,
                 no feedforward; same limits.
-  IDLE, ARMED   no compensation: the output returns to 0 under the rate limit.
-  HOLD, FAULT,  the safe state: output 0 at once (the servo amplifier closes the valve
-  STOP          and the brake holds the load), PID and ramp reset.
+  every other   a controlled stop (stop_ramp.py): the rope speed command u ramps to 0 at
+  mode          `stop_deceleration_mps2` / K per second, and only when it is 0 does
+                `brake_release` fall and the brake close. IDLE and ARMED (the end of
+                COMPENSATING), HOLD, STOP and FAULT alike; PID and setpoint ramp are
+                reset (re-entering COMPENSATING is bumpless from the stop's command).
+                `actuator_fault=True` (a fault of the actuator path itself: the valve
+                is not doing what it is told, so ramping it is no use) cuts u to 0 at
+                once and closes the brake.
 Non-finite inputs: an element whose measurement (or, with feedforward, MRU rate) is
 not finite outputs 0 at once, its PID state is left untouched and `nonfinite` flags it;
 the node treats it as FAULT_NON_FINITE. The law never returns NaN.
@@ -55,6 +60,7 @@ from hcs_controller.feedforward import Feedforward, crane_tip_vz_mps
 from hcs_controller.pid import Pid
 from hcs_controller.settings import merge_law_settings, settings_from_yaml  # noqa: F401 (re-export)
 from hcs_controller.setpoint import SetpointRamp
+from hcs_controller.stop_ramp import StopRamp
 from hcs_controller.valve_gain import ValveGain
 
 # kd schedule: scale = clip(L / L_ref, 0.25, 4) (0-d operands: numpy is faster with them)
@@ -94,6 +100,7 @@ class HeaveControlLaw:
         self.open_loop = bool(s['open_loop'])
         self.output_limit = float(s['output_limit'])
         self.max_output_step = float(s['max_output_step'])
+        self.stop = StopRamp(s['stop_deceleration_mps2'], s['rope_speed_gain_mps'])
         self._limit_cache = None
         self.reset()
 
@@ -147,11 +154,18 @@ class HeaveControlLaw:
         self.ramp.reset(0.0)
         self.ff.reset()
         self.compensating = False
+        self.stopping = np.zeros(self.n, dtype=bool)
         self.mode = 'IDLE'
         self.nonfinite = np.zeros(self.n, dtype=bool)
         self.measurement = np.full(self.n, np.nan)
         self.error = z.copy()
         self.terms = {'p': z.copy(), 'i': z.copy(), 'd': z.copy(), 'ff': z.copy()}
+
+    @property
+    def brake_release(self) -> np.ndarray:
+        """(N,) bool: the valve is driven (compensating, or a controlled stop still
+        running); False = spool 0 and the brake may close."""
+        return self.stopping | self.compensating
 
     @property
     def setpoint(self) -> np.ndarray:
@@ -177,10 +191,12 @@ class HeaveControlLaw:
         self.compensating = True
 
     # ------------------------------------------------------------------ step
-    def step(self, sensors: dict, dt_s: float, mode: str = 'COMPENSATING') -> np.ndarray:
+    def step(self, sensors: dict, dt_s: float, mode: str = 'COMPENSATING', *,
+             actuator_fault: bool = False) -> np.ndarray:
         """One control period. sensors: dict of scalars or (N,) arrays with at least
         relative_velocity_mps (and heave_rate_mps, pitch_rate_radps, roll_rate_radps when
-        the feedforward is on). Returns the spool command, an (N,) array, never NaN."""
+        the feedforward is on). Returns the spool command, an (N,) array, never NaN.
+        Outside COMPENSATING a controlled stop; `actuator_fault` brakes at once."""
         mode = str(mode).upper()
         if mode not in MODES:
             raise ValueError(f'unknown mode {mode!r}; expected one of {MODES}')
@@ -191,29 +207,26 @@ class HeaveControlLaw:
         y = self._vec(sensors['relative_velocity_mps'])
         self.measurement = y.copy()
 
-        if mode in SAFE_MODE_NAMES:
+        if mode != 'COMPENSATING':  # controlled stop (or at once on an actuator fault)
+            if self.compensating or mode in SAFE_MODE_NAMES:
+                self.pid.reset()
             self.compensating = False
-            self.pid.reset()
             self.ramp.reset(0.0)
-            self.output = np.zeros(self.n)
-            self.command = np.zeros(self.n)
+            u = np.where(np.isfinite(self.command), self.command, 0.0)
+            u = np.zeros(self.n) if actuator_fault else self.stop.step(u, dt)
+            self.stopping = u != 0.0
+            self.command = u
+            x = u if self.valve.identity else self.valve.to_spool(u)
+            self.output = np.minimum(np.maximum(x, -self.output_limit), self.output_limit)
             self.nonfinite = np.zeros(self.n, dtype=bool)
             self._zero_terms()
             return self.output.copy()
 
+        self.stopping = np.zeros(self.n, dtype=bool)
         prev = self.output
         neg_limit, limit, step = self._limits()
         lo = np.maximum(neg_limit, prev - step)
         hi = np.minimum(limit, prev + step)
-
-        if mode != 'COMPENSATING':  # IDLE, ARMED: back to 0 under the rate limit
-            self.compensating = False
-            self.ramp.reset(0.0)
-            self.output = np.clip(np.zeros(self.n), lo, hi)
-            self.command = self.valve.from_spool(self.output)
-            self.nonfinite = np.zeros(self.n, dtype=bool)
-            self._zero_terms()
-            return self.output.copy()
 
         if not self.compensating:
             self._enter_compensation(y)

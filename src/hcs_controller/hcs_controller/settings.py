@@ -53,8 +53,13 @@ SETTINGS: tuple[Field, ...] = (
     setting('output_limit', 'double', 'maximum |spool command| (1 = full spool opening)', 0.0, 1.0,
             min_exclusive=True),
     setting('max_output_step', 'double',
-            'maximum change of the spool command per control period (rate limit; HOLD/FAULT/STOP '
-            'still cut to 0 at once)', 0.0, 2.0, dynamic=True, min_exclusive=True),
+            'maximum change of the spool command per control period while compensating (rate limit; '
+            'the stops ramp at stop_deceleration_mps2)', 0.0, 2.0, dynamic=True, min_exclusive=True),
+    setting('stop_deceleration_mps2', 'double',
+            'controlled stop (stop_ramp.py): outside COMPENSATING the rope speed command ramps to 0 '
+            'at this deceleration before the brake closes; above g/2 a stop that starts as a step of '
+            'deceleration can slacken the rope (the payload rings to twice it) [m/s^2]',
+            0.0, 4.9, min_exclusive=True),
     # --- setpoint
     setting('setpoint_mps', 'double',
             'desired payload velocity relative to the target deck (lowering < 0) [m/s]', -3.0, 3.0,

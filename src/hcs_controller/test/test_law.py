@@ -95,18 +95,56 @@ def test_bumpless_entry_and_gain_change():
     assert abs(u[0] - before[0]) < 0.01
 
 
-def test_modes_hold_is_immediate_armed_ramps_down():
-    law = HeaveControlLaw({'max_output_step': 0.01})
-    law.output = np.array([0.5])
-    law.compensating = True
-    assert law.step(sensors(0.0), DT, 'HOLD')[0] == 0.0
-    law.output = np.array([0.5])
-    u = law.step(sensors(0.0), DT, 'ARMED')
-    assert u[0] == pytest.approx(0.49)
-    for mode in ('FAULT', 'STOP'):
-        law.output = np.array([0.5])
+def _moving(law, u=0.5):
+    """A law in COMPENSATING with the rope speed command u (rope speed / K)."""
+    law.step(sensors(0.0), DT, 'ARMED')
+    law.step(sensors(0.0), DT, 'COMPENSATING')
+    law.command = np.array([u])
+    law.output = law.valve.to_spool(law.command)
+    return law
+
+
+@pytest.mark.parametrize('mode', ['HOLD', 'STOP', 'FAULT', 'ARMED', 'IDLE'])
+@pytest.mark.parametrize('u0', [0.5, -0.7])
+def test_every_stop_ramps_the_rope_speed_to_0_at_the_configured_deceleration(mode, u0):
+    law = _moving(HeaveControlLaw({'stop_deceleration_mps2': 3.0}), u0)
+    k = law.settings['rope_speed_gain_mps']
+    commands, released = [], []
+    for _ in range(int(2.0 / DT)):
+        x = law.step(sensors(0.0), DT, mode)
+        assert np.isfinite(x).all() and abs(x[0]) <= law.output_limit
+        commands.append(law.command[0])
+        released.append(bool(law.brake_release[0]))
+    rope_speed = k * np.array(commands)
+    decel = -np.diff(np.abs(np.r_[k * u0, rope_speed])) / DT
+    assert decel.max() <= 3.0 + 1e-9                      # never faster than configured
+    n_ramp = int(np.argmax(rope_speed == 0.0))
+    assert n_ramp * DT == pytest.approx(abs(u0) * k / 3.0, abs=DT)   # and not slower
+    assert np.all(np.sign(rope_speed[:n_ramp]) == np.sign(u0))    # no reversal
+    assert all(released[:n_ramp]) and not any(released[n_ramp:])  # brake only at 0
+    assert not law.compensating and law.output[0] == 0.0
+
+
+def test_an_actuator_fault_brakes_at_once():
+    law = _moving(HeaveControlLaw(), 0.8)
+    assert law.step(sensors(0.0), DT, 'FAULT', actuator_fault=True)[0] == 0.0
+    assert not law.brake_release[0]
+
+
+def test_re_entering_compensation_during_a_stop_is_bumpless():
+    law = _moving(HeaveControlLaw({'max_output_step': 0.02}), 0.6)
+    for _ in range(20):
+        law.step(sensors(0.0), DT, 'ARMED')
+    x_stop = law.output[0]
+    x = law.step(sensors(0.0), DT, 'COMPENSATING')[0]
+    assert abs(x - x_stop) <= 0.02 + 1e-12 and law.brake_release[0]
+
+
+def test_a_law_at_rest_brakes_at_once_and_unknown_modes_raise():
+    law = HeaveControlLaw()
+    for mode in ('HOLD', 'STOP', 'FAULT', 'ARMED', 'IDLE'):
         assert law.step(sensors(0.0), DT, mode)[0] == 0.0
-    assert law.step(sensors(0.0), DT, 'IDLE')[0] == 0.0
+        assert not law.brake_release[0]
     with pytest.raises(ValueError):
         law.step(sensors(0.0), DT, 'TURBO')
 

@@ -126,6 +126,8 @@ class ControllerNode(Node):
         self.max_loop_period_s = 0.0
         self.last_output = 0.0
         self.last_transition = 'start'
+        # a fault of the actuator path itself: the stop brakes at once instead of ramping
+        self.actuator_fault = False
 
         self._lock = threading.RLock()
         group = MutuallyExclusiveCallbackGroup()
@@ -243,8 +245,10 @@ class ControllerNode(Node):
         self.loop_period_s = dt
         self.max_loop_period_s = max(self.max_loop_period_s, dt)
         mode = self.machine.mode.name
+        stopping = False
         try:
-            u = float(self.law.step(self._sensors(), dt, mode)[0])
+            u = float(self.law.step(self._sensors(), dt, mode, actuator_fault=self.actuator_fault)[0])
+            stopping = bool(self.law.stopping[0])
         except Exception as exc:  # noqa: BLE001 - the loop must never die
             self.get_logger().error(f'control law raised {exc!r}: output 0, HOLD')
             old = self.machine.mode
@@ -262,7 +266,9 @@ class ControllerNode(Node):
         cmd = ServoCommand()
         cmd.header.stamp = stamp
         cmd.spool_command = u
-        cmd.mode = mode
+        # a controlled stop (law.stop) still drives the valve with the brake released
+        # until the rope speed command is 0: the actuator's mode is COMPENSATING until then
+        cmd.mode = 'COMPENSATING' if stopping else mode
         cmd.measurement_stamp_ns = measurement_stamp_ns
         self.cmd_pub.publish(cmd)
         self.status_pub.publish(self._status(stamp))
@@ -394,6 +400,8 @@ class ControllerNode(Node):
             'feedforward_fallbacks_to_mru': self.law.ff.fallbacks,
             'open_loop': self.law.open_loop,
             'output': self.last_output,
+            'stopping': bool(self.law.stopping[0]),
+            'stop_deceleration_mps2': self.law.stop.deceleration_mps2,
             'steps': self.steps,
             'timer_steps': self.timer_steps,
             'missed_periods': self.missed_periods,
