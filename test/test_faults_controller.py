@@ -16,17 +16,15 @@ import time
 import can
 import pytest
 
-from hcs_common import realtime
 from hcs_can.codec import CanCodec
-from hcs_sim_tools.graph import CanServer, Graph
-from hcs_sim_tools.device_process import DeviceProcess
-from hcs_sim_tools.device_sim import FrameRecorder
+from hcs_sim_tools.graph_spec import hcs_graph
 from hcs_drivers.servo_frames import MODE_ENUM
 
 pytestmark = pytest.mark.graph
 
 pytest.importorskip('rclpy')
 pytest.importorskip('hcs_controller.nodes.controller_node')
+from hcs_sim_tools.device_rig import DeviceRig  # noqa: E402
 from hcs_sim_tools.probe import Probe  # noqa: E402
 
 CODEC = CanCodec()
@@ -39,63 +37,26 @@ DRIVERS = ('mru_driver', 'winch_sensor_driver', 'servo_driver')
 # so a scheduling hiccup of this loaded machine does not HOLD the loop before the fault
 # is injected. The 3-period default is what the loop benchmark runs.
 CONTROLLER_PARAMS = {'mru_timeout_s': 0.1, 'sensor_timeout_s': 0.1}
-DRIVER_PARAMS = {}
 RATES = {'MRU_HEAVE': 200, 'MRU_ATTITUDE': 200, 'MRU_RATES': 200, 'WINCH_RELVEL': 200,
          'WINCH_ENCODER': 200, 'WINCH_PRESSURE': 200, 'ESTOP': 20}
 
 
-class Rig:
+def graph_spec(topology: str):
+    """The controller and the three drivers (as four processes or one), no plant:
+    this test plays the devices."""
+    ctrl = 'controller' if topology == 'separate' else 'single_process'
+    return hcs_graph(topology, plant=False, tuner=False, recorder=False, operator=False,
+                     overrides={ctrl: CONTROLLER_PARAMS})
+
+
+class Rig(DeviceRig):
     def __init__(self, tmp, topology: str):
         self.topology = topology
-        self.graph = Graph(tmp)
-        self.graph.start_can()
-        self.start_nodes()
-        self.probe = Probe(self.graph.domain.domain_id)
-        # this process stamps the SERVO_CMD frames: its collector must not hold them
-        self._resume_collector = realtime.pause_collector()
-        self.open_can()
-
-    def start_nodes(self):
-        g = self.graph
-        if self.topology == 'single_process':
-            g.start('hcs_controller', 'single_process', 'single_process.yaml',
-                    {**CONTROLLER_PARAMS, **DRIVER_PARAMS}, can=True)
-            return
-        for exe in DRIVERS:
-            g.start('hcs_drivers', exe, f'{exe}.yaml',
-                    DRIVER_PARAMS if exe != 'servo_driver' else None, can=True)
-        self.start_controller()
+        super().__init__(tmp, graph_spec(topology), RATES, device_priority=DEVICE_PRIORITY,
+                         initial={'WINCH_RELVEL': {'RelVel_Velocity': 0.0}})
 
     def start_controller(self):
-        self.graph.start('hcs_controller', 'controller', 'controller.yaml', CONTROLLER_PARAMS)
-
-    def open_can(self):
-        url = self.graph.can.url
-        # acceptance filters: the server forwards these clients only what they read
-        # (the devices nothing, the recorder SERVO_CMD)
-        # the devices in a process of their own: this one's collector and executor
-        # would hold them up (device_process.py)
-        self.devices = DeviceProcess(url, can_filters=CODEC.acceptance_filters(()))
-        self.devices.set('WINCH_RELVEL', RelVel_Velocity=0.0)
-        self.recorder = FrameRecorder(can.Bus(interface='remote', channel=url,
-                                              can_filters=CODEC.acceptance_filters(('SERVO_CMD',)))).start()
-        self.devices.start(RATES, rt_priority=DEVICE_PRIORITY)
-
-    def close_can(self):
-        self.devices.close()
-        self.recorder.stop()
-        try:
-            self.recorder.bus.shutdown()
-        except Exception:  # noqa: BLE001 - server already gone
-            pass
-
-    def close(self):
-        self.close_can()
-        self._resume_collector()
-        self.probe.close()
-        codes = self.graph.stop_all()
-        self.graph.domain.release()
-        return codes
+        self.graph.start_node(self.spec.node('controller'))
 
     def status(self):
         return self.probe.last(self.probe.status)
@@ -148,10 +109,6 @@ class Rig:
         # and nothing after it is non-zero unless the loop was re-armed
         return t, d
 
-    def alive_or_fail(self):
-        dead = self.graph.dead()
-        assert not dead, {n: self.graph.procs[n].log_text()[-3000:] for n in dead}
-
 
 def _mode_name(d):
     return [k for k, v in MODE_ENUM.items() if v == d.signals['Servo_Mode']][0]
@@ -161,39 +118,28 @@ def _mode_name(d):
 def rig(request, tmp_path_factory):
     r = Rig(tmp_path_factory.mktemp(f'faults_{request.param}'), request.param)
     try:
-        Probe.wait(lambda: r.probe.status, 60.0, 'controller status')
         yield r
     finally:
         r.close()
 
 
-def test_mru_silent_holds(rig):
+@pytest.mark.parametrize('frames,fault', [
+    (('MRU_HEAVE', 'MRU_ATTITUDE', 'MRU_RATES'), 'MRU_TIMEOUT'),
+    (('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE'), 'SENSOR_TIMEOUT'),
+], ids=['mru', 'sensor'])
+def test_silent_input_holds(rig, frames, fault):
     rig.compensate()
-    frames = ('MRU_HEAVE', 'MRU_ATTITUDE', 'MRU_RATES')
     t0 = time.monotonic()
     rig.devices.silent.update(frames)
     try:
-        rig.wait_safe_zero(t0, 'MRU silent (timeout 100 ms)', {MODE_ENUM['HOLD']})
-        Probe.wait(lambda: rig.mode() == 'HOLD' and 'MRU_TIMEOUT' in rig.status().faults, 5.0,
-                   'HOLD with MRU_TIMEOUT')
+        rig.wait_safe_zero(t0, f'{fault} (timeout 100 ms)', {MODE_ENUM['HOLD']})
+        Probe.wait(lambda: rig.mode() == 'HOLD' and fault in rig.status().faults, 5.0,
+                   f'HOLD with {fault}')
     finally:
         rig.devices.silent.difference_update(frames)
-    # HOLD stays after the MRU is back, until re-armed
+    # HOLD stays after the input is back, until re-armed
     time.sleep(0.3)
     assert rig.mode() == 'HOLD'
-
-
-def test_sensor_silent_holds(rig):
-    rig.compensate()
-    frames = ('WINCH_RELVEL', 'WINCH_ENCODER', 'WINCH_PRESSURE')
-    t0 = time.monotonic()
-    rig.devices.silent.update(frames)
-    try:
-        rig.wait_safe_zero(t0, 'sensor silent (timeout 100 ms)', {MODE_ENUM['HOLD']})
-        Probe.wait(lambda: rig.mode() == 'HOLD' and 'SENSOR_TIMEOUT' in rig.status().faults, 5.0,
-                   'HOLD with SENSOR_TIMEOUT')
-    finally:
-        rig.devices.silent.difference_update(frames)
 
 
 def test_non_finite_measurement_faults(rig):
@@ -334,17 +280,13 @@ def test_bus_error_reconnects_and_the_controller_holds(rig):
     the input timeout and stays there, so the first SERVO_CMD frames after the
     reconnect carry spool 0 in HOLD; re-arming works."""
     rig.compensate()
-    g = rig.graph
-    port = g.can.port
-    rig.close_can()
-    g.can.stop(3.0)
+    port = rig.stop_can_server()
     Probe.wait(lambda: rig.mode() == 'HOLD', 10.0, 'HOLD after the bus died')
     for node in DRIVERS:
         Probe.wait(lambda: rig.probe.diag(f'{node}: CAN').get('connected') == 'False', 15.0,
                    f'{node} reporting the bus down')
-    g.can = CanServer(g.env, g.log_dir / f'can_remote_restart_{time.monotonic():.0f}.log', port=port)  # CanServer binds host 127.0.0.1
     t0 = time.monotonic()
-    rig.open_can()
+    rig.restart_can_server(port)
     for node in DRIVERS:
         Probe.wait(lambda: rig.probe.diag_int(f'{node}: CAN', 'reconnects') >= 1
                    and rig.probe.diag(f'{node}: CAN').get('connected') == 'True', 30.0,

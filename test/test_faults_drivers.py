@@ -14,16 +14,16 @@ import time
 import can
 import pytest
 
-from hcs_common import paths, realtime
+from hcs_common import paths
 from hcs_can.codec import CanCodec
-from hcs_sim_tools.graph import CanServer, Graph
-from hcs_sim_tools.device_process import DeviceProcess
-from hcs_sim_tools.device_sim import FrameRecorder
+from hcs_sim_tools.graph import Graph
+from hcs_sim_tools.graph_spec import drivers_only
 from hcs_drivers.servo_frames import MODE_ENUM
 
 pytestmark = pytest.mark.graph
 
 rclpy = pytest.importorskip('rclpy')
+from hcs_sim_tools.device_rig import DeviceRig  # noqa: E402
 from hcs_sim_tools.probe import Probe  # noqa: E402
 
 CODEC = CanCodec()
@@ -32,57 +32,17 @@ DEVICE_PRIORITY = 40
 BOUND_S = 2.0  # generous: a loaded 2-core machine; timing figures go to the benchmark
 
 
-class Rig:
-    def __init__(self, tmp):
-        self.graph = Graph(tmp)
-        self.graph.start_can()
-        # winch_sensor_driver without its acceptance filter sees (and must count) every
-        # frame on the bus; the other two keep the configured filter
-        for exe in ('mru_driver', 'winch_sensor_driver', 'servo_driver'):
-            over = {'can_acceptance_filter': False} if exe == 'winch_sensor_driver' else None
-            self.graph.start('hcs_drivers', exe, f'{exe}.yaml', over, can=True)
-        self.probe = Probe(self.graph.domain.domain_id)
-        # this process stamps the SERVO_CMD frames: its collector must not hold them
-        self._resume_collector = realtime.pause_collector()
-        self.open_can()
-
-    def open_can(self):
-        url = self.graph.can.url
-        # acceptance filters: the server forwards these clients only what they read
-        # (the devices nothing, the recorder SERVO_CMD)
-        # the devices in a process of their own: this one's collector and executor
-        # would hold them up (device_process.py)
-        self.devices = DeviceProcess(url, can_filters=CODEC.acceptance_filters(()))
-        self.recorder = FrameRecorder(can.Bus(interface='remote', channel=url,
-                                              can_filters=CODEC.acceptance_filters(('SERVO_CMD',)))).start()
-        self.devices.start({'MRU_HEAVE': 100, 'MRU_ATTITUDE': 100, 'MRU_RATES': 100,
-                            'WINCH_RELVEL': 100, 'WINCH_ENCODER': 100, 'WINCH_PRESSURE': 100,
-                            'ESTOP': 10}, rt_priority=DEVICE_PRIORITY)
-
-    def close_can(self):
-        self.devices.close()
-        self.recorder.stop()
-        try:
-            self.recorder.bus.shutdown()
-        except Exception:  # noqa: BLE001 - the server may be gone already
-            pass
-
-    def close(self):
-        self.close_can()
-        self._resume_collector()
-        self.probe.close()
-        codes = self.graph.stop_all()
-        self.graph.domain.release()
-        return codes
-
-    def alive_or_fail(self):
-        dead = self.graph.dead()
-        assert not dead, {n: self.graph.procs[n].log_text()[-3000:] for n in dead}
+RATES = {'MRU_HEAVE': 100, 'MRU_ATTITUDE': 100, 'MRU_RATES': 100, 'WINCH_RELVEL': 100,
+         'WINCH_ENCODER': 100, 'WINCH_PRESSURE': 100, 'ESTOP': 10}
+# winch_sensor_driver without its acceptance filter sees (and must count) every frame
+# on the bus; the other two keep the configured filter
+SPEC = drivers_only(overrides={'winch_sensor_driver': {'can_acceptance_filter': False}})
 
 
 @pytest.fixture(scope='module')
 def rig(tmp_path_factory):
-    r = Rig(tmp_path_factory.mktemp('faults_drivers'))
+    r = DeviceRig(tmp_path_factory.mktemp('faults_drivers'), SPEC, RATES,
+                  device_priority=DEVICE_PRIORITY)
     try:
         Probe.wait(lambda: r.probe.winch and r.probe.mru, 30.0, 'first WinchState and MruMotion')
         yield r
@@ -288,15 +248,11 @@ def test_estop_frame_overrides_the_commands_in_the_servo_driver(rig):
 def test_bus_error_reconnect(rig):
     """Kill the CAN server, start it again on the same port: every driver reopens
     its bus without restarting, counts the error, and data flows again."""
-    g = rig.graph
-    port = g.can.port
-    rig.close_can()
-    g.can.stop(3.0)
+    port = rig.stop_can_server()
     for node in ('winch_sensor_driver', 'mru_driver', 'servo_driver'):
         Probe.wait(lambda: rig.probe.diag(f'{node}: CAN').get('connected') == 'False', 15.0,
                    f'{node} reporting the bus down')
-    g.can = CanServer(g.env, g.log_dir / 'can_remote2.log', port=port)  # CanServer binds host 127.0.0.1
-    rig.open_can()
+    rig.restart_can_server(port)
     for node in ('winch_sensor_driver', 'mru_driver', 'servo_driver'):
         Probe.wait(lambda: rig.probe.diag_int(f'{node}: CAN', 'reconnects') >= 1
                    and rig.probe.diag(f'{node}: CAN').get('connected') == 'True', 30.0,
