@@ -43,9 +43,12 @@ def test_flag_names_in_bit_order():
 
 
 def test_message_mode_comments_list_the_mode_set():
-    for name in ('ControllerStatus.msg', 'ServoCommand.msg'):
-        text = (MSG_DIR / name).read_text()
-        lines = text.splitlines()
-        i = next(k for k, line in enumerate(lines) if re.match(r'string\s+mode\b', line))
-        names = re.findall(r'[A-Z]{2,}', lines[i - 1])
-        assert tuple(names) == modes.MODES, f'{name}: comment above `string mode`: {lines[i - 1]!r}'
+    seen = 0
+    for path in sorted(MSG_DIR.glob('*.msg')):
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            m = re.search(r'\bIDLE\b(?:,\s*[A-Z_]+)*', line)
+            if m:
+                seen += 1
+                names = tuple(x.strip() for x in m.group(0).split(','))
+                assert names == modes.MODES, f'{path.name}:{n} lists modes {names}, not {modes.MODES}'
+    assert seen >= 2     # ControllerStatus.mode, ServoCommand.mode
