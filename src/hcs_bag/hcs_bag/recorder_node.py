@@ -146,15 +146,7 @@ class Recorder(Node):
         now = time.time_ns
         counts = self.received_per_topic
         counts[topic] = 0
-        if not self.params['write_enabled']:
-            def count_only(data):
-                t = now()
-                self.received += 1
-                counts[topic] += 1
-                if not self.first_rx_ns:
-                    self.first_rx_ns = t
-                self.last_rx_ns = t
-            return count_only
+        write = self.params['write_enabled']   # false: count only
 
         def cb(data):
             t = now()
@@ -163,6 +155,8 @@ class Recorder(Node):
             if not self.first_rx_ns:
                 self.first_rx_ns = t
             self.last_rx_ns = t
+            if not write:
+                return
             if writer.closed:
                 self.not_written += 1
                 return
