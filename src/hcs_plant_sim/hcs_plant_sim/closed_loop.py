@@ -15,12 +15,11 @@ Samples are taken after each control step: arrays (N, T) of the truth fields, pl
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from hcs_plant_sim.plant import TRUTH_KEYS, TRUTH_NEEDS, BatchPlant
+from hcs_plant_sim.plant import DEFAULT_MAX_STEP_S, TRUTH_KEYS, TRUTH_NEEDS, BatchPlant
 
 _BRAKE_RELEASED = ('COMPENSATING',)
 
@@ -54,18 +53,16 @@ def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
                     record=TRUTH_KEYS) -> ClosedLoopResult:
     """Run `law` on N plants of `scenario` for duration_s (default scenario.duration_s).
 
-    max_step_s: physics step (default = control_dt_s, i.e. one implicit step per control
-    period). `plant`: an already built BatchPlant to reuse (it is reset)."""
+    max_step_s: physics step (default: the control period, at most plant.DEFAULT_MAX_STEP_S).
+    `plant`: an already built BatchPlant to reuse (it is reset)."""
     dur = float(scenario.duration_s if duration_s is None else duration_s)
     steps = int(round(dur / control_dt_s))
     if plant is None:
         plant = BatchPlant(params, scenario, n=n, seed=seed,
-                           max_step_s=control_dt_s if max_step_s is None else max_step_s)
+                           max_step_s=min(control_dt_s, DEFAULT_MAX_STEP_S) if max_step_s is None else max_step_s)
     else:
         plant.reset()
     law.reset()
-    sub = max(1, int(math.ceil(control_dt_s / plant.max_step_s - 1e-9)))
-    plant.precompute_kinematics(steps * control_dt_s, control_dt_s / sub)
     keys = tuple(record)
     unknown = [k for k in keys if k not in TRUTH_NEEDS]
     if unknown:

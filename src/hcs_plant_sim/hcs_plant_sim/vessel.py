@@ -21,7 +21,7 @@ A point r_M fixed in the vessel frame I_M (crane tip A, deck point, MRU) is, eq.
 (T_O as printed in the paper, small angles). Since T_O is linear in u, every
 coordinate of every point is again a sum of harmonics, so positions, velocities and
 accelerations are evaluated exactly (analytic derivatives) from one sin/cos per
-component: `PointSet.evaluate`.
+component: `PointSet`, with the compiled `kernels.harmonics`.
 
 Eq. (6), M u'' = F, with the generalised mass matrix of a ship symmetric about its
 longitudinal plane, is given by `mass_matrix` for a force-driven use
@@ -30,6 +30,8 @@ longitudinal plane, is given by `mass_matrix` for a force-driven use
 from __future__ import annotations
 
 import numpy as np
+
+from hcs_plant_sim import kernels
 
 DOFS = ('surge', 'sway', 'heave', 'roll', 'pitch', 'yaw')
 
@@ -96,6 +98,8 @@ class PointSet:
     `channels` maps an output name to a complex coefficient array (N, K) so that
     channel(t) = sum_k Im(c_k exp(i(omega_k t + phi_k))). Built from the DOF responses
     with eq. (4)-(5): e.g. z of point r = heave - theta x_r + phi y_r + z_r(const).
+    Evaluated by the compiled `kernels.harmonics` (one row when every plant sees the
+    same sea, else one row per plant).
     """
 
     def __init__(self, sea):
@@ -103,15 +107,10 @@ class PointSet:
         self._names = []
         self._coef = []
         self._const = []
-        # same amplitudes and frequencies in every plant (only the seeded phases differ,
-        # as for any seed list): one coefficient matrix serves all plants
-        self._same_coef = bool(np.all(sea.amplitude_m == sea.amplitude_m[:1])
-                               and np.all(sea.omega_radps == sea.omega_radps[:1]))
-        self._shared = bool(self._same_coef and np.all(sea.phase_rad == sea.phase_rad[:1]))
 
     def add(self, name, coef, const=0.0):
         self._names.append(name)
-        self._coef.append(np.asarray(coef, dtype=complex))
+        self._coef.append(np.broadcast_to(np.asarray(coef, dtype=complex), self.sea.omega_radps.shape))
         self._const.append(float(const))
 
     def add_point(self, prefix, resp6, r_m, origin=(0.0, 0.0, 0.0)):
@@ -123,97 +122,64 @@ class PointSet:
         self.add(prefix + 'y', sy - psi * x - phi * z, origin[1] + y)
         self.add(prefix + 'z', sz - th * x + phi * y, origin[2] + z)
 
+    def add_acceleration(self, name, of):
+        """A channel holding the second time derivative of the channel `of`."""
+        c = self._coef[self._names.index(of)]
+        self.add(name, -(self.sea.omega_radps ** 2) * c)
+
     def finalize(self):
         c = np.stack(self._coef, axis=-1)  # (N, K, C)
         self.names = tuple(self._names)
         self.index = {n: i for i, n in enumerate(self.names)}
         self.const = np.array(self._const)
-        w = self.sea.omega_radps[:, :, None]
-        if self._shared:
+        sea = self.sea
+        # rows that are the same in every plant (the same sea, or only the phases differ)
+        same = lambda a: bool(np.all(a == a[:1]))           # noqa: E731
+        if same(sea.omega_radps) and same(c):
             c = c[:1]
-            w = w[:1]
-            self._omega = self.sea.omega_radps[0]
-            self._phase = self.sea.phase_rad[0]
-        elif self._same_coef:
-            c = c[:1]
-            w = w[:1]
-            self._omega = self.sea.omega_radps[0]
-            self._phase = self.sea.phase_rad
-        else:
-            self._omega = self.sea.omega_radps
-            self._phase = self.sea.phase_rad
-        # Im(c e^{i a}) = Re(c) sin a + Im(c) cos a
-        # d/dt: Im(i w c e^{ia});  d2/dt2: Im(-w^2 c e^{ia})
-        self._pos = (c.real, c.imag)
+        self._omega = np.ascontiguousarray(sea.omega_radps[:1] if same(sea.omega_radps) else sea.omega_radps)
+        self._phase = np.ascontiguousarray(sea.phase_rad[:1] if same(sea.phase_rad) else sea.phase_rad)
+        self.rows = max(self._omega.shape[0], self._phase.shape[0], c.shape[0])
+        w = self._omega[:, :, None] if self._omega.shape[0] == c.shape[0] else self._omega[:1, :, None]
+        # Im(c e^{ia}) = Re(c) sin a + Im(c) cos a; d/dt: Im(i w c e^{ia}); d2/dt2: Im(-w^2 c e^{ia})
         cv = 1j * w * c
-        self._vel = (cv.real, cv.imag)
         ca = -(w ** 2) * c
-        self._acc = (ca.real, ca.imag)
-        # fused position+velocity map: [sin, cos] (2K) -> [pos, vel] (2C)
-        top = np.concatenate([self._pos[0], self._vel[0]], axis=-1)
-        bot = np.concatenate([self._pos[1], self._vel[1]], axis=-1)
-        self._pv = np.concatenate([top, bot], axis=-2)          # (N|1, 2K, 2C)
-        self._pv0 = self._pv[0]
+        # maps [sin a (K), cos a (K)] -> [positions (C), velocities (C)], and -> accelerations
+        self._pv = np.ascontiguousarray(np.concatenate([
+            np.concatenate([c.real, cv.real], axis=-1), np.concatenate([c.imag, cv.imag], axis=-1)],
+            axis=-2))                                                   # (R|1, 2K, 2C)
+        self._acc = np.ascontiguousarray(np.concatenate([ca.real, ca.imag], axis=-2))   # (R|1, 2K, C)
         self._c2 = np.concatenate([self.const, np.zeros_like(self.const)])
         self._nc = len(self.names)
         return self
 
+    def kernel_args(self):
+        """(omega, phase, coef, c0) as `kernels.harmonics` takes them."""
+        return self._omega, self._phase, self._pv, self._c2
+
     def evaluate_pv(self, t_s: float) -> np.ndarray:
-        """Positions and velocities of every channel at t: array (2, N|1, C), fast path."""
-        a = self._omega * t_s + self._phase
-        sc = np.concatenate([np.sin(a), np.cos(a)], axis=-1)
-        if self._shared:
-            v = sc @ self._pv0 + self._c2
-            return v.reshape(2, 1, self._nc)
-        if self._same_coef:
-            v = sc @ self._pv0 + self._c2
-        else:
-            v = np.matmul(sc[:, None, :], self._pv)[:, 0, :] + self._c2
-        return v.reshape(v.shape[0], 2, self._nc).transpose(1, 0, 2)
+        """Positions and velocities of every channel at t: array (2, R, C) (R = 1 for a
+        shared sea)."""
+        return self.evaluate_pv_many(np.array([float(t_s)]))[0]
 
     def evaluate_pv_many(self, t_s) -> np.ndarray:
-        """evaluate_pv at many times: array (T, 2, N|1, C)."""
-        t = np.asarray(t_s, dtype=float)
-        rows = self._phase.shape[0] if self._phase.ndim == 2 else 1
-        out = np.empty((t.size, 2, rows, self._nc))
-        step = max(1, 2_000_000 // max(1, rows * self._pv.shape[1]))      # ~16 MB per chunk
-        for i0 in range(0, t.size, step):
-            tt = t[i0:i0 + step]
-            if self._shared:
-                a = np.outer(tt, self._omega) + self._phase            # (T, K)
-                sc = np.concatenate([np.sin(a), np.cos(a)], axis=-1)  # (T, 2K)
-                v = sc @ self._pv0 + self._c2                          # (T, 2C)
-                out[i0:i0 + step] = v.reshape(tt.size, 2, 1, self._nc)
-            elif self._same_coef:
-                a = tt[:, None, None] * self._omega + self._phase[None]        # (T, N, K)
-                sc = np.concatenate([np.sin(a), np.cos(a)], axis=-1)
-                v = sc @ self._pv0 + self._c2                                   # (T, N, 2C)
-                out[i0:i0 + step] = v.reshape(tt.size, -1, 2, self._nc).transpose(0, 2, 1, 3)
-            else:
-                a = tt[None, :, None] * self._omega[:, None, :] + self._phase[:, None, :]  # (N, T, K)
-                sc = np.concatenate([np.sin(a), np.cos(a)], axis=-1)
-                v = np.matmul(sc, self._pv) + self._c2                            # (N, T, 2C)
-                out[i0:i0 + step] = v.reshape(v.shape[0], tt.size, 2, self._nc).transpose(1, 2, 0, 3)
-        return out
+        """evaluate_pv at many times: array (T, 2, R, C)."""
+        t = np.ascontiguousarray(np.atleast_1d(np.asarray(t_s, dtype=float)))
+        out = np.empty((t.size, self.rows, 2 * self._nc))
+        kernels.harmonics_series(t, self._omega, self._phase, self._pv, self._c2, out)
+        return out.reshape(t.size, self.rows, 2, self._nc).transpose(0, 2, 1, 3)
 
     def evaluate(self, t_s: float, derivs=(0, 1)):
-        """Returns a tuple of arrays (N, C) (or (1, C) for a shared sea), one per derivative."""
-        a = self._omega * t_s + self._phase
-        s, co = np.sin(a), np.cos(a)
+        """A tuple of arrays (R, C), one per derivative (0 position, 1 velocity, 2
+        acceleration)."""
+        pv = self.evaluate_pv(t_s)
         out = []
         for d in derivs:
-            re, im = (self._pos, self._vel, self._acc)[d]
-            if self._shared:
-                v = s @ re[0] + co @ im[0]
-                if d == 0:
-                    v = v + self.const
-                out.append(v[None, :])
+            if d == 2:
+                acc = np.empty((1, self.rows, self._nc))
+                kernels.harmonics_series(np.array([float(t_s)]), self._omega, self._phase, self._acc,
+                                         np.zeros(self._nc), acc)
+                out.append(acc[0])
             else:
-                if self._same_coef:
-                    v = s @ re[0] + co @ im[0]
-                else:
-                    v = np.einsum('nk,nkc->nc', s, re) + np.einsum('nk,nkc->nc', co, im)
-                if d == 0:
-                    v = v + self.const
-                out.append(v)
+                out.append(np.ascontiguousarray(pv[d]))
         return tuple(out)

@@ -37,6 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hcs_plant_sim import kernels
+
 # Sea-state presets (WMO sea state code, significant wave height upper bound of the
 # band, a typical peak period for the North Sea; source: WMO code 3700 and DNV-RP-C205
 # table of Tp ranges). Values are for defaults in scenarios, not limits.
@@ -67,10 +69,14 @@ class Sea:
     def elevation(self, t_s) -> np.ndarray:
         """eta(t) for every plant, shape (N,) (t scalar) or (N, T) (t array)."""
         t = np.asarray(t_s, dtype=float)
-        if t.ndim == 0:
-            return np.sum(self.amplitude_m * np.sin(self.omega_radps * t + self.phase_rad), axis=1)
-        arg = self.omega_radps[:, :, None] * t[None, None, :] + self.phase_rad[:, :, None]
-        return np.sum(self.amplitude_m[:, :, None] * np.sin(arg), axis=1)
+        ts = np.ascontiguousarray(np.atleast_1d(t))
+        # eta = sum_k a_k sin(omega_k t + phi_k): the sin columns carry a_k, the cos columns 0
+        coef = np.concatenate([self.amplitude_m, np.zeros_like(self.amplitude_m)], axis=1)[:, :, None]
+        out = np.empty((ts.size, self.n, 1))
+        kernels.harmonics_series(ts, np.ascontiguousarray(self.omega_radps), np.ascontiguousarray(self.phase_rad),
+                                 np.ascontiguousarray(coef), np.zeros(1), out)
+        eta = out[:, :, 0].T
+        return eta[:, 0] if t.ndim == 0 else np.ascontiguousarray(eta)
 
 
 def _rngs(seeds):
