@@ -7,9 +7,10 @@ Thin rclpy shell around `plant.BatchPlant` (n = 1) and `devices`:
 - after every sub-step the devices send the frames that are due (MRU, winch sensors,
   servo status) and the received SERVO_CMD frames set the spool command and the brake
   (servo amplifier: clamping, rejections, watchdog);
-- /hcs/sim/truth (hcs_msgs/PlantTruth) at truth_rate_hz; header.stamp = the sample's
-  time on the node clock (clock at start + simulated time, the simulation runs in real
-  time); relative_velocity_mps = payload_vz - deck_vz exactly;
+- /hcs/sim/truth (hcs_msgs/PlantTruth) at truth_rate_hz; header.stamp = the node clock
+  when the sample is published (the clock every node stamps from, so truth lines up with
+  the other topics also when the plant falls behind real time), sim_time_s = the
+  sample's simulated time; relative_velocity_mps = payload_vz - deck_vz exactly;
 - a non-finite state: FAULT on /diagnostics, truth and device frames stop.
 """
 from __future__ import annotations
@@ -19,7 +20,6 @@ import threading
 import time
 
 import numpy as np
-from rclpy.duration import Duration
 from rclpy.node import Node
 
 from hcs_can.bus import SupervisedBus
@@ -114,7 +114,6 @@ class PlantSimNode(Node):
         self._stop = threading.Event()
         self._lock = threading.Lock()
         self.diagnostics = DiagnosticsPublisher(self, self._collect, p['diagnostics_period_s'])
-        self._ros_t0 = self.get_clock().now()
         self._thread = threading.Thread(target=self._loop, name='plant_sim-physics', daemon=True)
         self._thread.start()
         self.get_logger().info(
@@ -190,7 +189,6 @@ class PlantSimNode(Node):
             self._set_fault('non-finite truth at t = %.3f s' % t)
             return
         msg = PlantTruth()
-        msg.header.stamp = (self._ros_t0 + Duration(nanoseconds=int(round(t * 1e9)))).to_msg()
         msg.header.frame_id = 'world'
         for k in TRUTH_KEYS:
             if k == 'rope_slack':
@@ -200,6 +198,8 @@ class PlantSimNode(Node):
             else:
                 setattr(msg, k, float(vals[k]))
         msg.relative_velocity_mps = msg.payload_vz_mps - msg.target_deck_vz_mps
+        # stamped last, at publish: the wall stamp never drifts against the other topics
+        msg.header.stamp = self.get_clock().now().to_msg()
         try:
             self.truth_pub.publish(msg)
         except Exception:  # noqa: BLE001 - context shut down under the thread
