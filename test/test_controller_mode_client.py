@@ -8,7 +8,8 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 
-from hcs_sim_tools.graph import Graph, install_prefix, wait_for  # noqa: E402
+from hcs_sim_tools.graph import install_prefix, start_graph, wait_for  # noqa: E402
+from hcs_sim_tools.graph_spec import hcs_graph  # noqa: E402
 from hcs_msgs.msg import ControllerStatus, MruMotion, WinchState  # noqa: E402
 
 MODE_CLIENT = install_prefix() / 'lib' / 'hcs_sim_tools' / 'mode_client'
@@ -24,11 +25,12 @@ def mode_client(graph, *args, timeout=60):
 def graph(tmp_path):
     if not MODE_CLIENT.exists():
         pytest.skip('mode_client not built (./scripts/setup.sh)')
-    with Graph(tmp_path / 'logs') as g:
-        # this test is about mode_client: a Python feeder thread on a shared machine has
-        # more jitter than the default 15 ms watchdog allows, so the timeouts are relaxed
-        g.start('hcs_controller', 'controller', 'controller.yaml',
-                {'mru_timeout_s': 0.5, 'sensor_timeout_s': 0.5})
+    # the controller alone; this test feeds its inputs. It is about mode_client: a Python
+    # feeder thread on a shared machine has more jitter than the default 15 ms watchdog
+    # allows, so the timeouts are relaxed
+    spec = hcs_graph(plant=False, tuner=False, recorder=False, operator=False, sim_overrides=False,
+                     overrides={'controller': {'mru_timeout_s': 0.5, 'sensor_timeout_s': 0.5}})
+    with start_graph(spec.only('controller'), tmp_path / 'logs', wait=False) as g:
         ctx = rclpy.context.Context()
         rclpy.init(context=ctx, domain_id=g.domain.domain_id)
         node = rclpy.create_node('mode_client_test_feeder', context=ctx)
@@ -50,6 +52,7 @@ def graph(tmp_path):
         th = threading.Thread(target=feed, daemon=True)
         th.start()
         try:
+            g.wait_ready(60.0)   # its status on /hcs/controller/status
             yield g, modes
         finally:
             stop.set()

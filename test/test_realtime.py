@@ -12,10 +12,17 @@ import time
 import pytest
 
 from hcs_common import realtime
-from hcs_sim_tools.graph import Graph, wait_for
+from hcs_sim_tools.graph import Graph, start_graph, wait_for
+from hcs_sim_tools.graph_spec import hcs_graph
 
 pytestmark = pytest.mark.graph
 rclpy = pytest.importorskip('rclpy')
+
+
+def nodes(*names, **variant):
+    """These nodes of the graph without the plant: no device sends, so nothing is
+    waited for but what each test checks."""
+    return hcs_graph(plant=False, tuner=False, recorder=False, operator=False, **variant).only(*names)
 
 
 def thread_policies(pid: int) -> set[tuple[str, int]]:
@@ -40,13 +47,11 @@ def test_control_path_is_sched_fifo(tmp_path):
         # the refusal is reported and is not fatal: the next test
         pytest.skip('this machine refuses SCHED_FIFO to our processes (no CAP_SYS_NICE, '
                     'RLIMIT_RTPRIO 0)')
-    with Graph(tmp_path) as g:
-        can = g.start_can()   # config/can_server.yaml
-        wait_for(lambda: thread_policies(can.pid) == {('SCHED_FIFO', 50)}, 10.0, what='CAN server FIFO')
-        drv = g.start('hcs_drivers', 'winch_sensor_driver', 'winch_sensor_driver.yaml', can=True)
-        ctl = g.start('hcs_controller', 'controller', 'controller.yaml')
-        low = g.start('hcs_drivers', 'servo_driver', 'servo_driver.yaml', {'realtime_priority': 0},
-                      can=True)
+    spec = nodes('winch_sensor_driver', 'servo_driver', 'controller').replace_node(
+        'servo_driver', realtime_priority=0)
+    with start_graph(spec, tmp_path, wait=False) as g:   # the CAN server: config/can_server.yaml
+        wait_for(lambda: thread_policies(g.can.pid) == {('SCHED_FIFO', 50)}, 10.0, what='CAN server FIFO')
+        drv, ctl, low = (g.procs[n] for n in ('winch_sensor_driver', 'controller', 'servo_driver'))
         for proc in (drv, ctl):
             # all threads (DDS, CAN receive, executor); the log says so too
             wait_for(lambda: 'scheduling: SCHED_FIFO 50' in proc.log_text(), 30.0,
@@ -64,10 +69,10 @@ def test_a_refused_priority_is_reported_and_the_node_runs(tmp_path):
         prefix = ['capsh', '--drop=cap_sys_nice', '--', '-c', 'exec "$0" "$@"']
     else:
         prefix = []   # this machine refuses it already
-    with Graph(tmp_path) as g:
-        g.start_can(rt_priority=0)
-        drv = g.start('hcs_drivers', 'winch_sensor_driver', 'winch_sensor_driver.yaml', can=True,
-                      prefix=prefix)
+    spec = nodes('winch_sensor_driver', can_rt_priority=0).replace_node('winch_sensor_driver',
+                                                                        prefix=tuple(prefix))
+    with start_graph(spec, tmp_path, wait=False) as g:
+        drv = g.procs['winch_sensor_driver']
         wait_for(lambda: 'scheduling: denied' in drv.log_text(), 30.0, what='the refusal in the log')
         assert thread_policies(drv.pid) == {('SCHED_OTHER', 0)}
         time.sleep(1.0)
@@ -102,10 +107,9 @@ def test_priority_is_validated():
 
 
 def test_out_of_range_priority_is_a_start_error(tmp_path):
-    with Graph(tmp_path) as g:
-        g.start_can()
-        p = g.start('hcs_drivers', 'winch_sensor_driver', 'winch_sensor_driver.yaml',
-                    {'realtime_priority': 120}, can=True)
+    spec = nodes('winch_sensor_driver').replace_node('winch_sensor_driver', realtime_priority=120)
+    with start_graph(spec, tmp_path, wait=False) as g:
+        p = g.procs['winch_sensor_driver']
         wait_for(lambda: not p.alive(), 30.0, what='driver exit')
         assert p.proc.poll() == 2, p.log_text()
         assert 'realtime_priority' in p.log_text()
