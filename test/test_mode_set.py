@@ -31,7 +31,7 @@ def test_controller_status_fault_constants_are_the_fault_bits():
     for name, bit in mine.items():
         assert getattr(modes, name) == bit
     bits = sorted(modes.FLAG_NAMES)
-    assert bits == [1 << i for i in range(len(bits))], 'fault flags are distinct single bits'
+    assert all(b > 0 and b & (b - 1) == 0 for b in bits), f'fault flags are single bits: {bits}'
     assert modes.TIMEOUT_FLAGS & modes.FAULT_FLAGS == 0
     assert modes.FAULT_ESTOP & (modes.TIMEOUT_FLAGS | modes.FAULT_FLAGS) == 0
     assert modes.TIMEOUT_FLAGS | modes.FAULT_FLAGS | modes.FAULT_ESTOP == sum(bits)

@@ -98,24 +98,6 @@ def pause_collector():
     return resume
 
 
-def _ros_arg_sections(argv) -> tuple[list[str], dict]:
-    """Params files and `-p name:=value` overrides of every --ros-args section."""
-    files, overrides = [], {}
-    inside = False
-    it = iter(argv)
-    for a in it:
-        if a == '--ros-args':
-            inside = True
-        elif a == '--':
-            inside = False
-        elif inside and a == '--params-file':
-            files.append(next(it, ''))
-        elif inside and a in ('-p', '--param'):
-            name, _, value = next(it, '').partition(':=')
-            overrides[name] = value
-    return files, overrides
-
-
 def startup_priority(argv) -> int:
     """The `realtime_priority` the nodes of this process will declare, read before
     they exist: a `-p realtime_priority:=N` argument, else the highest value in any
@@ -123,7 +105,9 @@ def startup_priority(argv) -> int:
     there). 0 when absent or not a valid priority: the nodes' declared parameters
     report a bad value, this only starts threads early."""
     from hcs_common.config import ConfigError, load_yaml
-    files, overrides = _ros_arg_sections(argv)
+    from hcs_common.ros_args import ros_arguments
+    files, args = ros_arguments(argv)
+    overrides = {name: value for node, name, value in args if not node}   # every node's
     if 'realtime_priority' in overrides:
         try:
             return check_priority(int(overrides['realtime_priority']))

@@ -26,6 +26,7 @@ from hcs_common.config import (ConfigError, Field, check_value, load_params_file
                                param, suggestion)
 from hcs_common.executors import (EXECUTOR, EXECUTORS, executor_kind, make_executor,  # noqa: F401
                                   spin)
+from hcs_common.ros_args import ros_arguments
 
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
@@ -73,26 +74,6 @@ _process_argv: list[str] | None = None
 _nodes_in_process = 1
 
 
-def _ros_arguments(argv) -> tuple[list[str], list[tuple[str, str]]]:
-    """The --params-file paths and the `-p [node:]name:=value` targets (node, name) of
-    every --ros-args section."""
-    files, overrides = [], []
-    inside = False
-    it = iter(argv)
-    for a in it:
-        if a == '--ros-args':
-            inside = True
-        elif a == '--':
-            inside = False
-        elif inside and a == '--params-file':
-            files.append(next(it, ''))
-        elif inside and a in ('-p', '--param'):
-            target = next(it, '').partition(':=')[0]
-            node, _, name = target.rpartition(':')
-            overrides.append((node, name))
-    return files, overrides
-
-
 def _section_is_for(section: str, node) -> bool:
     return section.lstrip('/') == node.get_name() or section == node.get_fully_qualified_name()
 
@@ -101,7 +82,7 @@ def _origins(node, name: str) -> tuple[list[str], list[str]]:
     """Where an override of `name` reaching `node` was given: (sections for this node
     only, sections or arguments for every node of the process)."""
     argv = _process_argv if _process_argv is not None else sys.argv
-    files, overrides = _ros_arguments(argv)
+    files, overrides = ros_arguments(argv)
     own, shared = [], []
     for f in files:
         try:
@@ -116,7 +97,7 @@ def _origins(node, name: str) -> tuple[list[str], list[str]]:
                 own.append(where)
             elif section in _WILDCARDS:
                 shared.append(where)
-    for target_node, target in overrides:
+    for target_node, target, _ in overrides:
         if target != name:
             continue
         if not target_node:
@@ -129,7 +110,7 @@ def _origins(node, name: str) -> tuple[list[str], list[str]]:
 def check_params_files(argv) -> None:
     """Before rclpy.init: every --params-file must be a well-formed ROS params file
     (hcs_common.config.load_params_file); ParameterConfigError naming the file if not."""
-    files, _ = _ros_arguments(argv)
+    files, _ = ros_arguments(argv)
     for f in files:
         try:
             load_params_file(f)
