@@ -27,7 +27,9 @@ def test_servo_mode_value_table_of_the_dbc_is_the_mode_set():
 def test_controller_status_fault_constants_are_the_fault_bits():
     msg = {n: getattr(ControllerStatus, n) for n in dir(ControllerStatus) if n.startswith('FAULT_')}
     mine = {'FAULT_' + name: bit for bit, name in modes.FLAG_NAMES.items()}
-    assert msg == mine, 'ControllerStatus.msg FAULT_* constants differ from hcs_common.modes'
+    diff = sorted(set(msg.items()) ^ set(mine.items()))
+    assert msg == mine, (f'ControllerStatus.msg FAULT_* constants and hcs_common.modes differ in '
+                         f'{diff} (rebuild with ./scripts/setup.sh after editing the .msg)')
     for name, bit in mine.items():
         assert getattr(modes, name) == bit
     bits = sorted(modes.FLAG_NAMES)
