@@ -58,6 +58,16 @@ controller:
     load_pressure_max_pa: 35000000.0
     supply_pressure_max_pa: 35000000.0
     diagnostics_period_s: 1.0
+    # --- changes at run time: the setpoint and limits are rate-limited, every gain change while
+    # compensating is watched (gain_watch.py) and rolled back to the last good gains on error
+    # growth or a limit cycle at the rope mode; ranges of kp/ki/kd: gain_limits.py
+    change_min_interval_s: 1.0
+    setpoint_change_max_mps: 0.5
+    gain_watch_window_s: 10.0
+    gain_watch_growth_limit: 3.0
+    gain_watch_error_floor_mps: 0.05
+    gain_watch_band_ratio_limit: 4.0
+    gain_watch_band_floor: 0.03
     realtime_priority: 50          # SCHED_FIFO of the process (hcs_common.realtime); 0 = time-shared
     executor: events               # events: rclpy EventsExecutor (half the CPU per callback) | single
 

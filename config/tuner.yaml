@@ -32,12 +32,15 @@ tuner:
     # and the JONSWAP seas; kd is the gain at kd_rope_length_ref_m and is scheduled on the
     # rope length by the law, so the kd bound holds at every rope length. Widen the box if
     # model_delay_s is lowered (10 ms: kp <= 1.1, kd <= 0.21, ki <= 20; 0: kp 3, kd 0.48).
+    # The maxima are the controller's accepted gain box (hcs_controller/gain_limits.py: the same
+    # model at 15 ms, its stable region's bounding box on a 0.05 / 1 / 0.01 grid): a candidate
+    # outside it would be refused by the controller.
     kp_min: 0.0
-    kp_max: 0.6
+    kp_max: 0.55
     ki_min: 0.0
-    ki_max: 20.0
+    ki_max: 15.0
     kd_min: 0.0
-    kd_max: 0.15
+    kd_max: 0.12
     mutation_max: 0.5                # A of eq. (18)
     mutation_control: 0.25           # delta of eq. (18)
     mutation_scale: 0.2              # Gaussian step, fraction of each gene's range (0.05 on the camel

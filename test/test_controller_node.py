@@ -73,11 +73,11 @@ def test_gain_updates_validated_and_applied_together(ros):
     kp0, ki0, kd0 = (float(g) for g in node.law.gains)
     rev0 = node.gains_revision
 
-    res = set_gains(peer, client, kp=kp0 + 0.5, ki=ki0 + 1.0, kd=0.01)
+    res = set_gains(peer, client, kp=kp0 + 0.2, ki=ki0 + 1.0, kd=0.01)
     assert res.successful, res.reason
-    assert [float(g) for g in node.law.gains] == [kp0 + 0.5, ki0 + 1.0, 0.01]
+    assert [float(g) for g in node.law.gains] == [kp0 + 0.2, ki0 + 1.0, 0.01]
     assert node.gains_revision == rev0 + 1
-    assert node.get_parameter('kp').value == kp0 + 0.5
+    assert node.get_parameter('kp').value == kp0 + 0.2
 
     # out of range (descriptor), NaN (our callback: rclpy's range check lets NaN through),
     # one bad gain in an atomic set: all rejected, nothing changes
@@ -86,8 +86,8 @@ def test_gain_updates_validated_and_applied_together(ros):
         res = set_gains(peer, client, **bad)
         assert not res.successful, bad
         assert res.reason
-        assert [float(g) for g in node.law.gains] == [kp0 + 0.5, ki0 + 1.0, 0.01]
-        assert node.get_parameter('kp').value == kp0 + 0.5
+        assert [float(g) for g in node.law.gains] == [kp0 + 0.2, ki0 + 1.0, 0.01]
+        assert node.get_parameter('kp').value == kp0 + 0.2
     assert node.gains_revision == rev0 + 1
 
     # the applied revision shows on the status topic

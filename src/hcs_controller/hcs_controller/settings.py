@@ -16,6 +16,7 @@ from hcs_common import paths
 from hcs_common.config import ConfigError, Field, Schema, load_params_file, param
 from hcs_common.executors import EXECUTOR
 from hcs_controller.feedforward import SOURCES as FF_SOURCES
+from hcs_controller.gain_limits import ACCEPTED as ACCEPTED_GAINS
 from hcs_controller.pid import ANTIWINDUP_STRATEGIES, DERIVATIVE_SOURCES
 
 NODE_NAME = 'controller'
@@ -31,9 +32,13 @@ def setting(name: str, kind: str, doc: str, min: float | None = None, max: float
 
 SETTINGS: tuple[Field, ...] = (
     # --- PID of eq. (15), parallel form (the standard form converts: ki = kp/t_i, kd = kp*t_d)
-    setting('kp', 'double', 'proportional gain [spool per m/s of velocity error]', 0.0, 50.0, dynamic=True),
-    setting('ki', 'double', 'integral gain [spool per m of integrated velocity error]', 0.0, 500.0, dynamic=True),
-    setting('kd', 'double', 'derivative gain [spool per m/s^2]', 0.0, 5.0, dynamic=True),
+    # ranges: the bounding box of the delayed loop's stable region (gain_limits.py)
+    setting('kp', 'double', 'proportional gain [spool per m/s of velocity error]', 0.0,
+            ACCEPTED_GAINS.kp_max, dynamic=True),
+    setting('ki', 'double', 'integral gain [spool per m of integrated velocity error]', 0.0,
+            ACCEPTED_GAINS.ki_max, dynamic=True),
+    setting('kd', 'double', 'derivative gain at kd_rope_length_ref_m [spool per m/s^2]', 0.0,
+            ACCEPTED_GAINS.kd_max, dynamic=True),
     setting('kd_rope_length_ref_m', 'double',
             'schedule kd with the rope length: kd_active = kd * L / this (clipped to x0.25..x4); '
             'the rope mode w0^2 = EA/(L m) falls with L, so kd ~ L keeps its damping; 0 = off [m]',
@@ -54,7 +59,9 @@ SETTINGS: tuple[Field, ...] = (
             min_exclusive=True),
     setting('max_output_step', 'double',
             'maximum change of the spool command per control period while compensating (rate limit; '
-            'the stops ramp at stop_deceleration_mps2)', 0.0, 2.0, dynamic=True, min_exclusive=True),
+            'the stops ramp at stop_deceleration_mps2); at most 0.02: K x 0.02 x 200 Hz = 11.9 m/s^2 of rope '
+            'acceleration, ~1.2 g (paying out faster than g slackens the rope)', 0.0, 0.02, dynamic=True,
+            min_exclusive=True),
     setting('stop_deceleration_mps2', 'double',
             'controlled stop (stop_ramp.py): outside COMPENSATING the rope speed command ramps to 0 '
             'at this deceleration before the brake closes; above g/2 a stop that starts as a step of '
@@ -62,10 +69,12 @@ SETTINGS: tuple[Field, ...] = (
             0.0, 4.9, min_exclusive=True),
     # --- setpoint
     setting('setpoint_mps', 'double',
-            'desired payload velocity relative to the target deck (lowering < 0) [m/s]', -3.0, 3.0,
+            'desired payload velocity relative to the target deck (lowering < 0); within +-1.5: the '
+            'winch hoists at 2.01 m/s at full spool and the waves need the rest [m/s]', -1.5, 1.5,
             dynamic=True),
-    setting('setpoint_ramp_mps2', 'double', 'setpoint rate limit [m/s^2]', 0.0, 100.0, dynamic=True,
-            min_exclusive=True),
+    setting('setpoint_ramp_mps2', 'double',
+            'setpoint rate limit; at most 1 m/s^2 (a third of the stop deceleration) [m/s^2]', 0.0, 1.0,
+            dynamic=True, min_exclusive=True),
     setting('setpoint_filter_tc_s', 'double',
             'first-order filter after the setpoint rate limit (rounds the ramp corners); 0 = none [s]',
             0.0, 10.0),
@@ -112,6 +121,27 @@ SETTINGS: tuple[Field, ...] = (
     setting('load_pressure_max_pa', 'double', 'FAULT above this |load pressure| [Pa]', 0.0, 1e9, scope='node'),
     setting('supply_pressure_max_pa', 'double', 'FAULT above this supply pressure [Pa]', 0.0, 1e9, scope='node'),
     setting('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0, scope='node'),
+    # --- changes at run time (gain_watch.py; rate limit of the setpoint and the limits)
+    setting('change_min_interval_s', 'double',
+            'a change of setpoint_mps, setpoint_ramp_mps2, max_output_step or feedforward_gain is refused '
+            'this soon after the previous one of the same key [s]', 0.0, 60.0, scope='node'),
+    setting('setpoint_change_max_mps', 'double',
+            'largest change of setpoint_mps in one update (the ramp then moves the setpoint) [m/s]',
+            0.0, 3.0, scope='node', min_exclusive=True),
+    setting('gain_watch_window_s', 'double',
+            'every gain change while compensating is watched this long; a bad one is rolled back [s]',
+            0.5, 600.0, scope='node'),
+    setting('gain_watch_growth_limit', 'double',
+            'roll back when the moving RMS error exceeds this x its RMS before the change', 1.0, 100.0,
+            scope='node'),
+    setting('gain_watch_error_floor_mps', 'double',
+            'error RMS below this never counts as growth [m/s]', 0.0, 10.0, scope='node'),
+    setting('gain_watch_band_ratio_limit', 'double',
+            "roll back when the spool command's RMS in the rope-mode band exceeds this x its level "
+            'before the change', 1.0, 100.0, scope='node'),
+    setting('gain_watch_band_floor', 'double',
+            'rope-mode band RMS of the spool command below this never counts as a limit cycle', 0.0, 1.0,
+            scope='node'),
     setting('realtime_priority', 'int', 'SCHED_FIFO priority of the process (hcs_common.realtime); '
             '0 = time-shared', 0, 99, scope='node'),
     dataclasses.replace(EXECUTOR, scope='node'),

@@ -40,6 +40,7 @@ import time
 import numpy as np
 
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: F401 (type of /diagnostics)
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -52,7 +53,9 @@ from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, decla
 from hcs_msgs.msg import ControllerStatus, EStop, MruMotion, ServoCommand, WinchState
 from hcs_msgs.srv import SetMode
 
+from hcs_controller import gain_limits
 from hcs_controller import settings as S
+from hcs_controller.gain_watch import GainWatch
 from hcs_controller.law import HeaveControlLaw
 from hcs_controller.modes import ModeMachine
 from hcs_controller.pid import Pid
@@ -62,6 +65,10 @@ SENSOR_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                         history=HistoryPolicy.KEEP_LAST)
 RELIABLE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                           history=HistoryPolicy.KEEP_LAST)
+
+# changes of these are rate-limited (change_min_interval_s)
+RATE_LIMITED = ('setpoint_mps', 'setpoint_ramp_mps2', 'max_output_step', 'feedforward_gain')
+
 
 def _scalar(x) -> float:
     """A gain of the single loop as a float (the law keeps (N,) or 0-d arrays)."""
@@ -116,6 +123,20 @@ class ControllerNode(Node):
         self.gains_revision = 0
         self.gain_updates_rejected = 0
         self.last_gain_change = 'configured'
+        # gain safety: every gain change while compensating is watched (gain_watch.py) and
+        # a bad one rolled back; setpoint and limit changes are rate-limited
+        self.gain_watch = GainWatch(
+            tuple(float(p[k]) for k in S.GAIN_KEYS), window_s=p['gain_watch_window_s'],
+            growth_limit=p['gain_watch_growth_limit'], error_floor_mps=p['gain_watch_error_floor_mps'],
+            band_ratio_limit=p['gain_watch_band_ratio_limit'], band_floor=p['gain_watch_band_floor'],
+            rope_mode_ref_radps=gain_limits.DESIGN.rope_mode_radps,
+            rope_length_ref_m=gain_limits.DESIGN_ROPE_LENGTH_M)
+        self._rolling_back = False
+        self.gain_rollbacks = 0
+        self.last_rollback = 'none'
+        self.last_rollback_s = -math.inf
+        self._last_change_s: dict = {}
+        self.changes_rate_limited = 0
         self.missed_periods = 0
         self.steps = 0
         self.timer_steps = 0
@@ -147,6 +168,8 @@ class ControllerNode(Node):
         self.timer = self.create_timer(self.period_s, self._on_timer, callback_group=group,
                                        clock=self.steady)
         self.diag = DiagnosticsPublisher(self, self._diagnostics, p['diagnostics_period_s'])
+        self.rollback_pub = self.create_publisher(DiagnosticStatus, '/hcs/controller/gain_rollback',
+                                                  RELIABLE_QOS)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
             f'controller ready: {p["loop_rate_hz"]:g} Hz ({self.trigger}-triggered), gains kp={p["kp"]:g} '
@@ -249,6 +272,11 @@ class ControllerNode(Node):
         try:
             u = float(self.law.step(self._sensors(), dt, mode, actuator_fault=self.actuator_fault)[0])
             stopping = bool(self.law.stopping[0])
+            verdict = self.gain_watch.sample(
+                float(self.law.error[0]), u, float(self._sensors()['rope_length_m']),
+                mode == 'COMPENSATING' and bool(self.law.compensating), dt)
+            if verdict is not None:
+                self._roll_back(verdict)
         except Exception as exc:  # noqa: BLE001 - the loop must never die
             self.get_logger().error(f'control law raised {exc!r}: output 0, HOLD')
             old = self.machine.mode
@@ -341,7 +369,23 @@ class ControllerNode(Node):
         self.diag.publish_now()
 
     def _check_gain_set(self, params) -> str | None:
-        """The whole set must make a usable PID (e.g. back calculation needs t_t > 0)."""
+        """The whole set must make a usable PID (e.g. back calculation needs t_t > 0);
+        setpoint and limit changes are rate-limited (change_min_interval_s, and the
+        setpoint moves by at most setpoint_change_max_mps per update)."""
+        if not self._rolling_back:
+            now = self.now_s()
+            for prm in params:
+                last = self._last_change_s.get(prm.name)
+                if prm.name in RATE_LIMITED and last is not None \
+                        and now - last < self.params['change_min_interval_s']:
+                    self.changes_rate_limited += 1
+                    return (f'{prm.name}: rate-limited, changed {now - last:.2f} s ago (at most one '
+                            f'change per change_min_interval_s = {self.params["change_min_interval_s"]:g} s)')
+                if prm.name == 'setpoint_mps' and \
+                        abs(float(prm.value) - self.law.ramp.target_mps) > self.params['setpoint_change_max_mps']:
+                    self.changes_rate_limited += 1
+                    return (f'setpoint_mps: a change of {float(prm.value) - self.law.ramp.target_mps:+g} m/s '
+                            f'exceeds setpoint_change_max_mps = {self.params["setpoint_change_max_mps"]:g}')
         gains = {k: float(v) for k, v in zip(S.GAIN_KEYS, self.law.gains)}
         gains.update({prm.name: float(prm.value) for prm in params if prm.name in S.GAIN_KEYS})
         try:
@@ -354,11 +398,15 @@ class ControllerNode(Node):
     @_serialised
     def _apply_parameters(self, params) -> None:
         names = {prm.name: prm.value for prm in params if prm.name in S.BY_NAME}
+        now = self.now_s()
         for k, v in names.items():
             self.params[k] = v
+            self._last_change_s[k] = now
         if any(k in names for k in S.GAIN_KEYS):
             kp, ki, kd = (float(self.params[k]) for k in S.GAIN_KEYS)
             self.law.set_gains(kp, ki, kd)
+            if not self._rolling_back:
+                self.gain_watch.on_change((kp, ki, kd), self.machine.mode == Mode.COMPENSATING)
             self.gains_revision += 1
             self.last_gain_change = f'kp={kp:g} ki={ki:g} kd={kd:g}'
             self.get_logger().info(f'gains applied (revision {self.gains_revision}): {self.last_gain_change}')
@@ -373,13 +421,36 @@ class ControllerNode(Node):
         if names:
             self.diag.publish_now()
 
+    def _roll_back(self, verdict) -> None:
+        """Back to the last good gains (through the parameters, so they and the status say
+        so), reported on /hcs/controller/gain_rollback (the tuner reads it) and /diagnostics."""
+        self._rolling_back = True
+        try:
+            result = self.set_parameters_atomically(
+                [Parameter(k, value=float(g)) for k, g in zip(S.GAIN_KEYS, verdict.restore)])
+        finally:
+            self._rolling_back = False
+        self.gain_rollbacks += 1
+        self.last_rollback_s = self.now_s()
+        self.last_rollback = f'{self.gain_watch.last_verdict}' + ('' if result.successful
+                                                                  else f' (NOT applied: {result.reason})')
+        self.get_logger().warning(f'gain change {self.last_rollback}')
+        st = DiagnosticStatus(level=WARN, name='controller: gain rollback', message=verdict.reason,
+                              hardware_id='hcs_controller')
+        st.values = [KeyValue(key=f'{what}_{k}', value=repr(float(g)))
+                     for what, gains in (('rejected', verdict.rejected), ('restored', verdict.restore))
+                     for k, g in zip(S.GAIN_KEYS, gains)]
+        self.rollback_pub.publish(st)
+        self.diag.publish_now()
+
     # ------------------------------------------------------------------ diagnostics
     def _diagnostics(self):
         mode = self.machine.mode
         flags = self.machine.flags
         if mode in (Mode.FAULT, Mode.STOP):
             level = ERROR
-        elif mode == Mode.HOLD or flags:
+        elif mode == Mode.HOLD or flags or \
+                self.now_s() - self.last_rollback_s < self.params['gain_watch_window_s']:
             level = WARN
         else:
             level = OK
@@ -401,6 +472,13 @@ class ControllerNode(Node):
             'open_loop': self.law.open_loop,
             'output': self.last_output,
             'stopping': bool(self.law.stopping[0]),
+            'gain_watch': (f'watching kp={self.gain_watch.candidate[0]:g} ki={self.gain_watch.candidate[1]:g} '
+                           f'kd={self.gain_watch.candidate[2]:g} ({self.gain_watch.watched_s:.1f} s)'
+                           if self.gain_watch.watching else 'idle'),
+            'gain_watch_last_verdict': self.gain_watch.last_verdict or 'none',
+            'gain_rollbacks': self.gain_rollbacks,
+            'last_gain_rollback': self.last_rollback,
+            'changes_rate_limited': self.changes_rate_limited,
             'stop_deceleration_mps2': self.law.stop.deceleration_mps2,
             'steps': self.steps,
             'timer_steps': self.timer_steps,
