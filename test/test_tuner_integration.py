@@ -28,7 +28,8 @@ import time
 import numpy as np
 import pytest
 
-from hcs_sim_tools.graph import Graph, wait_for
+from hcs_sim_tools.graph import start_graph, wait_for
+from hcs_sim_tools.graph_spec import hcs_graph
 
 rclpy = pytest.importorskip('rclpy')
 
@@ -41,8 +42,8 @@ POOR_GAINS = {'kp': 0.1, 'ki': 0.5, 'kd': 0.0}     # stable but sluggish on the 
 # test machine frames are late by tens of ms now and then, which latches a FAULT; that
 # is not what this test is about (the watchdogs have their own tests).
 CONTROLLER = {**POOR_GAINS, 'mru_timeout_s': 0.1, 'sensor_timeout_s': 0.1}
-DRIVERS = {'mru_driver': {}, 'winch_sensor_driver': {}, 'servo_driver': {'watchdog_timeout_s': 0.2}}
-PLANT = {'scenario': SCENARIO, 'servo_timeout_s': 0.3}
+SERVO_DRIVER = {'watchdog_timeout_s': 0.2}
+PLANT = {'servo_timeout_s': 0.3}
 BUDGET_S = 120.0        # the target for halving the error: printed beside the measured time
 MAX_WAIT_S = 600.0      # how long the test waits for a first push on a slow machine (not a target)
 FINAL_WINDOW_S = 20.0
@@ -52,9 +53,14 @@ FINAL_WINDOW_S = 20.0
 # the poor gains tripped OVER_PRESSURE 76 s into compensation, before any push). A
 # time-shared worker still cannot take CPU from the SCHED_FIFO control path, which is what
 # the missed-period check below measures.
-TUNER = {'scenario': SCENARIO, 'population_size': 10, 'generations_per_run': 8, 'horizon_s': 15.0,
+TUNER = {'population_size': 10, 'generations_per_run': 8, 'horizon_s': 15.0,
          'sea_min_window_s': 25.0, 'sea_window_s': 40.0, 'worker_nice': 0, 'worker_sched_idle': False,
          'max_cpu_fraction': 0.35}
+# the demo's graph (plant on the scenario, drivers, controller, tuner, mode_client on the
+# scenario's timeline) without the recorder
+SPEC = hcs_graph(scenario=SCENARIO, recorder=False,
+                 overrides={'plant_sim': PLANT, 'servo_driver': SERVO_DRIVER, 'controller': CONTROLLER,
+                            'tuner': TUNER})
 
 
 class Probe:
@@ -143,19 +149,13 @@ def rms_error(truth, t0, t1, setpoint, intervals):
 
 
 def test_tuner_halves_the_tracking_error(tmp_path):
-    with Graph(tmp_path) as g:
+    with start_graph(SPEC, tmp_path, wait=False) as g:
         probe = Probe(g.domain.domain_id)
         try:
-            g.start_can()
-            g.start('hcs_plant_sim', 'plant_sim', 'plant_sim.yaml', PLANT, can=True)
-            for exe, params in DRIVERS.items():
-                g.start('hcs_drivers', exe, f'{exe}.yaml', params, can=True)
-            g.start('hcs_controller', 'controller', 'controller.yaml', dict(CONTROLLER))
-            g.start('hcs_ga_tuner', 'tuner', 'tuner.yaml', TUNER)
-            # arm only once the controller's inputs flow (a cold start under load otherwise
-            # trips its input watchdogs before the first frames arrive)
-            wait_for(lambda: len(probe.truth) > 50 and len(probe.status) > 50, 60.0, what='graph running')
-            g.start('hcs_sim_tools', 'mode_client', 'mode_client.yaml', extra_args=['--scenario', SCENARIO])
+            # mode_client starts (and arms) only once every node's signal was seen: the
+            # truth, the drivers' messages, the controller's status (a cold start under
+            # load otherwise trips its input watchdogs before the first frames arrive)
+            g.wait_ready(120.0)
 
             def compensating():
                 with probe.lock:

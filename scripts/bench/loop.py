@@ -63,7 +63,8 @@ import numpy as np
 
 from hcs_can.bus import open_bus
 from hcs_can.codec import CanCodec
-from hcs_sim_tools.graph import Graph, repo_root
+from hcs_sim_tools.graph import repo_root, start_graph
+from hcs_sim_tools.graph_spec import hcs_graph
 from hcs_sim_tools.device_sim import DeviceEmulator, FrameRecorder
 from hcs_drivers.servo_frames import MODE_ENUM
 
@@ -191,17 +192,15 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
             extra_params: dict | None = None) -> dict:
     from hcs_sim_tools.probe import Probe  # rclpy only here
     log_dir = LOGS / f'{topology}_{int(rate_hz)}'
-    g = Graph(log_dir)
+    cp = controller_params(rate_hz) | dict(extra_params or {})
+    # the controller and the three drivers, no plant (this process plays the devices);
+    # the bus, like the devices, on time: at the harness's priority
+    spec = hcs_graph(topology, plant=False, tuner=False, recorder=False, operator=False,
+                     sim_overrides=False, can_rt_priority=HARNESS_PRIORITY,
+                     overrides={'controller' if topology == 'separate' else 'single_process': cp})
+    g = start_graph(spec, log_dir, wait=False)
     probe = devices = recorder = rtt_bus = None
     try:
-        g.start_can(rt_priority=HARNESS_PRIORITY)   # the bus, like the devices: on time
-        cp = controller_params(rate_hz) | dict(extra_params or {})
-        if topology == 'single_process':
-            g.start('hcs_controller', 'single_process', 'single_process.yaml', cp, can=True)
-        else:
-            for exe in ('mru_driver', 'winch_sensor_driver', 'servo_driver'):
-                g.start('hcs_drivers', exe, f'{exe}.yaml', can=True)
-            g.start('hcs_controller', 'controller', 'controller.yaml', cp)
         # the probe listens to /diagnostics only: deserialising 500 Hz topics in this
         # process would load the very process that does the timing
         probe = Probe(g.domain.domain_id, name='loop_bench_probe', topics=('diagnostics',))
@@ -225,6 +224,7 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
         devices.start({'WINCH_RELVEL': rate_hz, 'WINCH_ENCODER': rate_hz, 'WINCH_PRESSURE': rate_hz,
                        'MRU_HEAVE': mru_rate(rate_hz), 'MRU_ATTITUDE': mru_rate(rate_hz),
                        'MRU_RATES': mru_rate(rate_hz), 'ESTOP': 10.0}, rt_priority=DEVICE_PRIORITY)
+        g.wait_ready(60.0)   # the drivers' messages and the controller's status
         wait(lambda: probe.diag('controller'), 60.0, 'controller diagnostics')
         state = {'mode': probe.diag('controller').get('mode', '')}
 
