@@ -15,6 +15,13 @@ recorder:
     max_file_duration_s: 0.0       # split after this long; 0 = never
     fsync: false                   # fsync every chunk (power-loss safety, costs I/O)
     diagnostics_period_s: 1.0
-    executor: events               # events (rclpy EventsExecutor, lower CPU) | single
+    executor: events               # runs the timers; messages are taken on the receive thread
     write_enabled: true            # false = subscribe and count only (benchmark baseline)
     stats_file: ""                 # if set, final counters as JSON on exit
+    write_queue_messages: 200000   # writer queue bound; a message beyond it is dropped and counted
+    lag_warn_s: 0.05               # WARN when a topic's receive-lag p99 (log time - stamp) exceeds this
+    lag_window: 2000               # messages per topic the lag p50/p99/max are taken over
+    drain_quiet_s: 0.3             # on SIGINT: take what the middleware holds until nothing came this long ...
+    drain_timeout_s: 5.0           # ... or this long passed (what is left is counted)
+    realtime_priority: 10          # SCHED_FIFO below the control path (50) and the plant (40), above the
+                                   # time-shared rest (the tuner); 0 = time-shared

@@ -1,27 +1,39 @@
 """recorder: every topic of the graph into MCAP, as rosbag2 writes it.
 
-Discovers topics every ``discovery_period_s`` (late topics are picked up), subscribes
-with ``raw=True`` and a QoS adapted to the publishers' offers, and writes the CDR bytes
-unchanged: log time = receive time, publish time = the header stamp when the message
-starts with one, else the receive time. Chunks close after ``chunk_duration_s`` so a
-SIGKILL loses at most that much (``recover`` restores the rest). SIGINT/SIGTERM finish
-the file. It never overwrites: when the output (or a split) exists, for instance the
-file of a crashed run a supervisor restarted it over, it records to ``NAME.1.mcap``,
-``NAME.2.mcap``, ... instead and says so in its log and on /diagnostics (WARN,
-existing_files_kept). Reports on /diagnostics: messages, bytes, drops (middleware message-lost
-events + messages not written after a disk error), disk errors; on a write error (full
-disk) it reports ERROR, closes what it has and stops writing, the rest of the graph is
-unaffected.
+Discovers topics every ``discovery_period_s`` (late topics are picked up) and subscribes
+raw, with a QoS adapted to the publishers' offers, on a receive thread of its own
+(``raw_receiver``: the executor only runs the timers). Each message is written with its
+CDR bytes unchanged, log time = the recorder's receive time, publish time = the
+publisher's source timestamp from the rmw message info (as rosbag2 does). Writing and
+chunk compression run on a writer thread fed by a bounded queue (``write_queue``); a
+full queue drops the message and counts it. The process runs at ``realtime_priority``
+(SCHED_FIFO below the control path and the plant, above every time-shared process), so
+the loop's nodes keep the CPU and the recorder keeps up with what they publish.
+
+Receive lag = log time - the message's stamp (its header stamp, else publish time),
+per topic over the last ``lag_window`` messages: p50/p99/max on /diagnostics, WARN
+when a p99 exceeds ``lag_warn_s``. Chunks close after ``chunk_duration_s`` so a SIGKILL
+loses at most that much (``recover`` restores the rest). SIGINT/SIGTERM drain: new
+topics are no longer taken, what the middleware still holds is taken and written
+(until nothing came for ``drain_quiet_s`` or ``drain_timeout_s`` passed; what was left
+is counted), then the file is finished. It never overwrites: when the output (or a
+split) exists, for instance the file of a crashed run a supervisor restarted it over,
+it records to ``NAME.1.mcap``, ``NAME.2.mcap``, ... instead and says so in its log and
+on /diagnostics (WARN, existing_files_kept). Reports on /diagnostics: messages, bytes,
+drops (middleware message-lost events + queue overflows + messages not written after a
+disk error), disk errors; on a write error (full disk) it reports ERROR with the reason,
+closes what it has and keeps reporting, the rest of the graph is unaffected.
 
     install/lib/hcs_bag/recorder --ros-args --params-file config/recorder.yaml -p output:=runs/x/run.mcap
 """
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 import time
 
 import rclpy
-from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
@@ -30,9 +42,11 @@ from hcs_common.ros_helpers import (EXECUTOR, ERROR, OK, WARN, DiagnosticsPublis
 
 from hcs_bag.bag_writer import COMPRESSIONS, BagWriteError, BagWriter
 from hcs_bag.qos import Qos, adapt_to_offers, qos_yaml
+from hcs_bag.receive_lag import HEADER, PUBLISH_TIME, LagMonitor
 from hcs_bag.schema import SchemaError, TopicInfo, header_stamp_ns
 from hcs_bag.topic_filter import TopicFilter
 from hcs_bag.typesupport import get_message
+from hcs_bag.write_queue import WriteQueue
 
 PARAMS = [
     param('output', 'string', 'MCAP file to write (split files get _1, _2, ... suffixes)'),
@@ -52,6 +66,18 @@ PARAMS = [
     param('diagnostics_period_s', 'double', 'period of /diagnostics reports', min=0.1, max=60.0),
     param('write_enabled', 'bool', 'false = subscribe and count only (benchmark baseline)'),
     param('stats_file', 'string', 'if set, a JSON of the final counters is written here on exit'),
+    param('write_queue_messages', 'int', 'bound of the writer queue; a message beyond it is '
+          'dropped and counted', min=1, max=10_000_000),
+    param('lag_warn_s', 'double', 'WARN on /diagnostics when a topic\'s receive-lag p99 exceeds this',
+          min=0.0001, max=60.0),
+    param('lag_window', 'int', 'messages per topic the receive-lag figures are taken over',
+          min=10, max=1_000_000),
+    param('drain_quiet_s', 'double', 'on SIGINT: stop taking once nothing came for this long',
+          min=0.01, max=10.0),
+    param('drain_timeout_s', 'double', 'on SIGINT: at most this long to take and write what is '
+          'left', min=0.1, max=600.0),
+    param('realtime_priority', 'int', 'SCHED_FIFO priority of the process (hcs_common.realtime), '
+          'below the control path (50) and the plant (40); 0 = time-shared', min=0, max=99),
     EXECUTOR,
 ]
 
@@ -68,6 +94,8 @@ class Recorder(Node):
     def __init__(self):
         super().__init__('recorder')
         p = self.params = declare_parameters(self, PARAMS)   # read-only: refusals counted
+        self.realtime_priority = p['realtime_priority']
+        self.realtime_status = 'not applied'
         self.filter = TopicFilter(p['include'], p['exclude'])
         try:
             self.writer = BagWriter(p['output'], chunk_size=p['chunk_size_bytes'],
@@ -77,17 +105,26 @@ class Recorder(Node):
                                     if_exists='rename')
         except BagWriteError as exc:
             raise ValueError(f'parameter output: {exc}') from None
+        self.lag = LagMonitor(p['lag_warn_s'], p['lag_window'])
+        self._lag_lock = threading.Lock()
         self.subs = {}
         self.skipped: dict[str, str] = {}     # topic -> why it is not recorded
-        self.lost = 0                         # middleware message-lost events
-        self.not_written = 0                  # received after a disk error
         self.disk_errors = 0
         self.last_error = ''
         self.received = 0
         self.received_per_topic: dict[str, int] = {}
+        self.has_stamp: dict[str, bool] = {}
         self.first_rx_ns = self.last_rx_ns = 0
+        self.accepting = True
+        self.drained = 0                      # taken after SIGINT
+        self._finished = False
         self._rate_mark = (time.monotonic(), 0)
         self._rate = 0.0
+        self._error_reported = 0
+        self.queue = WriteQueue(self.writer, p['write_queue_messages'], p['chunk_duration_s'] / 10,
+                                on_error=self._disk_error)
+        from hcs_bag.raw_receiver import RawReceiver
+        self.rx = RawReceiver(self, self._on_message)
         self.create_timer(p['discovery_period_s'], self.discover)
         self.create_timer(p['chunk_duration_s'] / 10, self.poll)
         self.diag = DiagnosticsPublisher(self, self.collect, p['diagnostics_period_s'])
@@ -99,6 +136,8 @@ class Recorder(Node):
 
     # -- discovery ---------------------------------------------------------------
     def discover(self):
+        if not self.accepting:
+            return
         for topic, types in self.get_topic_names_and_types():
             if topic in self.subs or topic in self.skipped or not self.filter(topic):
                 continue
@@ -123,14 +162,13 @@ class Recorder(Node):
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=sub_q.depth,
                              reliability=ReliabilityPolicy(sub_q.reliability),
                              durability=DurabilityPolicy(sub_q.durability))
-            self.writer.add_topic(info)
-            # message-lost events: only with the SingleThreadedExecutor; the EventsExecutor of
-            # rclpy 7.1.6 spins forever in EventHandler.take_data once such an event fires
-            events = (SubscriptionEventCallbacks(message_lost=self._on_lost, use_default_callbacks=False)
-                      if self.params['executor'] == 'single' else SubscriptionEventCallbacks(use_default_callbacks=False))
-            self.subs[topic] = self.create_subscription(
-                msg_cls, topic, self._callback(topic, info.has_stamp), qos, raw=True,
-                event_callbacks=events)
+            if not self.writer.closed:
+                self.queue.call(self.writer.add_topic, info)
+            self.received_per_topic.setdefault(topic, 0)
+            self.has_stamp[topic] = info.has_stamp
+            # a bare rcl subscription taken on the receive thread (message info included)
+            self.rx.add(topic, msg_cls, qos)
+            self.subs[topic] = typ
             self.get_logger().info(f'recording {topic} [{typ}] '
                                    f'{"reliable" if sub_q.reliability == 1 else "best effort"}')
 
@@ -138,34 +176,21 @@ class Recorder(Node):
         self.skipped[topic] = why
         self.get_logger().warning(f'not recording {topic}: {why}')
 
-    def _on_lost(self, info):
-        self.lost += int(info.total_count_change)
-
-    def _callback(self, topic, has_stamp):
-        writer = self.writer
-        now = time.time_ns
-        counts = self.received_per_topic
-        counts[topic] = 0
-        write = self.params['write_enabled']   # false: count only
-
-        def cb(data):
-            t = now()
-            self.received += 1
-            counts[topic] += 1
-            if not self.first_rx_ns:
-                self.first_rx_ns = t
-            self.last_rx_ns = t
-            if not write:
-                return
-            if writer.closed:
-                self.not_written += 1
-                return
-            stamp = header_stamp_ns(data) if has_stamp else None
-            try:
-                writer.write(topic, data, t, stamp if stamp else t)
-            except BagWriteError as exc:
-                self._disk_error(exc)
-        return cb
+    def _on_message(self, topic, data, source_ns, t):
+        """Receive thread: count, the lag against the message's stamp, queue for writing."""
+        self.received += 1
+        self.received_per_topic[topic] += 1
+        if not self.first_rx_ns:
+            self.first_rx_ns = t
+        self.last_rx_ns = t
+        stamp = header_stamp_ns(data) if self.has_stamp[topic] else None
+        with self._lag_lock:
+            if stamp:
+                self.lag.add(topic, t - stamp, HEADER)
+            else:
+                self.lag.add(topic, t - source_ns, PUBLISH_TIME)
+        if self.params['write_enabled']:   # false: count only (the benchmark's baseline)
+            self.queue.put(topic, data, t, source_ns)
 
     def _log_renames(self):
         """One warning per file name the writer found taken (BagWriter never overwrites)."""
@@ -175,39 +200,42 @@ class Recorder(Node):
         self._renames_logged = len(self.writer.renamed)
 
     def poll(self):
-        if self.writer.closed:
-            return
+        """Executor timer: log renames (splits), report a disk error the writer thread saw."""
         if len(self.writer.renamed) != self._renames_logged:
             self._log_renames()
-        try:
-            self.writer.poll()
-        except BagWriteError as exc:
-            self._disk_error(exc)
+        if self.queue.errors != self._error_reported:
+            self._error_reported = self.queue.errors
+            self.diag.publish_now()
 
-    def _disk_error(self, exc):
+    def _disk_error(self, why):
+        """Writer thread: a write failed (disk full, I/O error); the file is closed."""
         self.disk_errors += 1
-        self.last_error = str(exc)
-        self.get_logger().error(f'disk error, recording stopped: {exc}')
-        try:
-            self.writer.close()
-        except BagWriteError as exc2:
-            self.last_error += f'; closing failed too: {exc2}'
-            self.writer.abandon()
-        self.diag.publish_now()
+        self.last_error = why
+        self.get_logger().error(f'disk error, recording stopped: {why}')
 
     # -- diagnostics / shutdown ----------------------------------------------------
+    def drops(self) -> int:
+        q = self.queue
+        return self.rx.lost + q.dropped_queue_full + q.not_written + q.left_at_stop
+
     def collect(self):
-        w = self.writer
+        w, q = self.writer, self.queue
         now = time.monotonic()
         t0, n0 = self._rate_mark
         if now - t0 >= 0.5:
             self._rate = (self.received - n0) / (now - t0)
             self._rate_mark = (now, self.received)
-        drops = self.lost + self.not_written
+        drops = self.drops()
+        with self._lag_lock:
+            lag_stats = self.lag.stats()
+        late = self.lag.over_bound(lag_stats)
         if self.disk_errors:
             level, msg = ERROR, f'recording stopped: {self.last_error}'
         elif drops or self.skipped:
             level, msg = WARN, f'{drops} dropped, {len(self.skipped)} topics not recorded'
+        elif late:
+            level, msg = WARN, (f'receive lag p99 above {self.params["lag_warn_s"] * 1e3:g} ms on '
+                                f'{len(late)} topics: {", ".join(late[:3])}')
         elif w.renamed:
             level, msg = WARN, (f'recording to {w.current_path}: {w.renamed[-1][0]} existed '
                                 f'(not overwritten)')
@@ -215,43 +243,74 @@ class Recorder(Node):
             level, msg = OK, f'recording {len(self.subs)} topics'
         values = {'output': w.current_path, 'files': len(w.files), 'topics': len(self.subs),
                   'messages': w.total_messages, 'bytes': w.total_bytes, 'received': self.received,
-                  'msgs_per_s': round(self._rate, 1), 'drops': drops, 'message_lost_events': self.lost,
-                  'not_written': self.not_written, 'disk_errors': self.disk_errors,
+                  'msgs_per_s': round(self._rate, 1), 'drops': drops,
+                  'message_lost_events': self.rx.lost, 'dropped_queue_full': q.dropped_queue_full,
+                  'write_queue_depth': q.depth, 'write_queue_max_depth': q.max_depth,
+                  'not_written': q.not_written, 'disk_errors': self.disk_errors,
+                  'receive_errors': self.rx.errors, 'scheduling': self.realtime_status,
                   'existing_files_kept': len(w.renamed),
                   'last_existing_file': w.renamed[-1][0] if w.renamed else '',
+                  **self.lag.values(lag_stats),
                   **parameter_counters(self)}
         for topic, why in self.skipped.items():
             values[f'skipped {topic}'] = why
         return [diag_status('recorder', level, msg, values)]
 
-    def close(self):
-        if self.params['stats_file']:
-            self._write_stats()
-        if self.writer.closed:
+    def drain(self):
+        """SIGINT/SIGTERM: take no new topics, take what the middleware still holds for us
+        (bounded), write it, then finish the file (close)."""
+        if not self.accepting:
             return
+        self.accepting = False
+        p = self.params
+        t_end = time.monotonic() + p['drain_timeout_s']
+        self.rx.stop_accepting()
+        self.drained = self.rx.drain(p['drain_quiet_s'], p['drain_timeout_s'])
+        self._finish(max(0.1, t_end - time.monotonic()))
+
+    def _finish(self, timeout_s):
+        if self._finished:
+            return
+        self._finished = True
         try:
-            files = self.writer.close()
-            print(f'[recorder] wrote {self.writer.total_messages} messages '
-                  f'({self.writer.total_bytes} bytes) to {", ".join(files)}', file=sys.stderr, flush=True)
+            files = self.queue.finish(timeout_s)
+            if not self.disk_errors:
+                print(f'[recorder] wrote {self.writer.total_messages} messages '
+                      f'({self.writer.total_bytes} bytes) to {", ".join(files)}; drained '
+                      f'{self.drained} on stop, {self.queue.left_at_stop} left unwritten, '
+                      f'{self.drops()} dropped in all', file=sys.stderr, flush=True)
         except BagWriteError as exc:
             print(f'[recorder] cannot finish the recording: {exc}', file=sys.stderr, flush=True)
             self.writer.abandon()
 
+    def close(self):
+        if self.accepting:        # not drained (rclpy already shut down): finish what is queued
+            self.accepting = False
+            self.rx.stop_accepting()
+            self._finish(self.params['drain_timeout_s'])
+        if self.params['stats_file']:
+            self._write_stats()
+        self.rx.destroy()
 
     def _write_stats(self):
         import json
         import os
-        w = self.writer
+        w, q = self.writer, self.queue
+        with self._lag_lock:
+            lag = self.lag.stats()
         stats = {'received': self.received, 'received_per_topic': self.received_per_topic,
                  'written': w.total_messages, 'bytes': w.total_bytes,
-                 'message_lost_events': self.lost, 'not_written': self.not_written,
+                 'message_lost_events': self.rx.lost, 'not_written': q.not_written,
+                 'dropped_queue_full': q.dropped_queue_full, 'left_at_stop': q.left_at_stop,
+                 'drained_on_stop': self.drained, 'write_queue_max_depth': q.max_depth,
                  'disk_errors': self.disk_errors, 'first_rx_ns': self.first_rx_ns,
                  'last_rx_ns': self.last_rx_ns, 'write_enabled': self.params['write_enabled'],
-                 'executor': self.params['executor']}
+                 'executor': self.params['executor'], 'scheduling': self.realtime_status,
+                 'receive_lag': lag}
         path = self.params['stats_file']
         try:
             with open(path + '.tmp', 'w') as f:
-                json.dump(stats, f)
+                json.dump(stats, f, default=lambda o: None)
             os.replace(path + '.tmp', path)
         except OSError as exc:
             print(f'[recorder] cannot write {path}: {exc.strerror}', file=sys.stderr, flush=True)
@@ -259,15 +318,25 @@ class Recorder(Node):
 
 def spin_node(factory, args=None) -> int:
     """Check the params files, rclpy.init, build the node, spin it on the executor its
-    ``executor`` parameter names, finish cleanly on SIGINT/SIGTERM; a configuration
-    error is one line and exit 2."""
+    ``executor`` parameter names; SIGINT/SIGTERM end the spin and the node drains
+    (Recorder.drain) while the middleware is still up, then rclpy shuts down. A
+    configuration error is one line and exit 2."""
     from rclpy.executors import ExternalShutdownException
-    from hcs_common.ros_helpers import (CONFIG_ERRORS, check_shared_overrides, configuration_error,
-                                        init, make_executor, spin)
+    from hcs_common.realtime import apply_to_process, startup_priority
+    from hcs_common.ros_helpers import (CONFIG_ERRORS, apply_realtime, check_shared_overrides,
+                                        configuration_error, init, make_executor)
+    argv = list(sys.argv if args is None else args)
+    stop = threading.Event()
     try:
-        init(args)
+        early = startup_priority(argv)
+        if early:
+            apply_to_process(early)   # before the DDS threads exist: they inherit it
+        init(argv)
     except CONFIG_ERRORS as exc:
         return configuration_error(exc)
+    # our own handlers (rclpy's would shut the context down before the drain)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
     node = None
     try:
         try:
@@ -275,10 +344,14 @@ def spin_node(factory, args=None) -> int:
             check_shared_overrides([node])
         except CONFIG_ERRORS as exc:
             return configuration_error(exc)
+        apply_realtime([node])
         kind = node.params['executor']
         executor = make_executor(kind)
         executor.add_node(node)
-        spin(executor, kind)
+        while rclpy.ok() and not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        if rclpy.ok():
+            node.drain()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
