@@ -21,6 +21,7 @@ import os
 import threading
 import time
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -196,6 +197,12 @@ class TunerNode(Node):
         self.create_subscription(MruMotion, '/hcs/mru/motion', self._on_mru, qos)
         self.create_subscription(WinchState, '/hcs/winch/state', self._on_winch, qos)
         self.create_subscription(ControllerStatus, '/hcs/controller/status', self._on_status, 10)
+        # the controller's gain watch rolled a change back: that candidate is never pushed again
+        self._rollbacks: list = []
+        self.rollbacks_learned = 0
+        self.create_subscription(DiagnosticStatus, '/hcs/controller/gain_rollback', self._on_rollback,
+                                 QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                                            history=HistoryPolicy.KEEP_LAST))
         self.report_pub = self.create_publisher(TuningReport, '/hcs/tuner/report', 10)
         self.client = AsyncParameterClient(self, p['controller_node'])
         self.diagnostics = DiagnosticsPublisher(self, self._diagnostics, p['diagnostics_period_s'])
@@ -232,6 +239,29 @@ class TunerNode(Node):
             self._gains_revision = msg.gains_revision
             self._status_seen.notify_all()
 
+    def _on_rollback(self, msg: DiagnosticStatus):
+        vals = {kv.key: kv.value for kv in msg.values}
+        try:
+            gains = tuple(float(vals[f'rejected_{k}']) for k in ('kp', 'ki', 'kd'))
+        except (KeyError, ValueError):
+            self.get_logger().warning(f'gain rollback report without the rejected gains: {vals}')
+            return
+        with self._lock:
+            self._rollbacks.append((gains, msg.message))
+
+    def _learn_rollbacks(self):
+        """Worker thread: blacklist every rolled-back candidate and report it."""
+        with self._lock:
+            todo, self._rollbacks = self._rollbacks, []
+        for gains, why in todo:
+            self.tuner.rolled_back(gains, why)
+            self.rollbacks_learned += 1
+            reason = (f'rolled back by the controller: kp={gains[0]:.4g} ki={gains[1]:.4g} '
+                      f'kd={gains[2]:.4g} ({why}); never pushed again')
+            self.last_reason = self.last_push_reason = reason
+            self.get_logger().warning(reason)
+            self._publish(self._report_msg(None, False, reason))
+
     def _idle_report(self):
         if time.monotonic() - self._last_report_wall < self.params['report_idle_period_s']:
             return
@@ -259,6 +289,7 @@ class TunerNode(Node):
                 self._stop.wait(1.0)
 
     def _worker_step(self):
+        self._learn_rollbacks()
         with self._lock:
             sea = self.estimator.estimate()
             active, mode = self._active, self._mode
@@ -414,7 +445,7 @@ class TunerNode(Node):
 
     def _diagnostics(self):
         level = OK
-        if self.pushes_failed and self.backoff.failures:
+        if self.pushes_failed and self.backoff.failures or self.rollbacks_learned:
             level = WARN
         if self.last_reason.startswith('worker error'):
             level = ERROR
@@ -430,6 +461,9 @@ class TunerNode(Node):
             'pushes_ok': self.pushes_ok,
             'pushes_failed': self.pushes_failed,
             'pushes_confirmed_late': self.pushes_confirmed_late,
+            'rollbacks_learned': self.rollbacks_learned,
+            'blacklisted': len(self.tuner.blacklist),
+            'last_rollback': self.tuner.last_rollback or 'none',
             'retry_delay_s': self.backoff.delay_s,
             'sea_samples_rejected': self.estimator.rejected,
             **parameter_counters(self),

@@ -9,6 +9,11 @@ the active gains scored on the same model, and the push decision.
     report = tuner.generation()             # one GA generation (P candidates + the
                                             # active gains, one batch simulation)
     gains, why = tuner.proposal(mode)       # what to push now, or None and why not
+    tuner.rolled_back(gains, reason)        # the controller rolled these gains back
+
+Rollback: gains the controller's gain watch rolled back (hcs_controller.gain_watch: error
+growth or a limit cycle at the rope mode on the real loop) go on a blacklist: they are
+never the champion again, so never pushed again, and the GA sees them as not accepted.
 
 Acceptance: ``evaluator.score`` marks the candidates that pass the checks of the
 sea-state run (stable, output within limits); when the evaluator has ``confirm``
@@ -132,6 +137,8 @@ class OnlineTuner:
         self.total_evaluations = 0
         self.runs = 0
         self.active_accepted = False
+        self.blacklist: list[tuple] = []
+        self.last_rollback = ''
 
     # ---------------------------------------------------------------- inputs
     def set_active(self, gains) -> None:
@@ -141,6 +148,27 @@ class OnlineTuner:
         if self.active is None or not np.allclose(g, self.active, rtol=1e-9, atol=1e-12):
             self.active = g
             self.active_objective = math.nan    # rescored next generation
+
+    def rolled_back(self, gains, reason: str = '') -> None:
+        """The controller rolled `gains` back: never propose them again."""
+        g = tuple(float(v) for v in gains)
+        if len(g) != 3 or not all(math.isfinite(v) for v in g):
+            return
+        if not self.blacklisted(g):
+            self.blacklist.append(g)
+        self.last_rollback = f'kp={g[0]:.4g} ki={g[1]:.4g} kd={g[2]:.4g}: {reason}'
+        if self.champion is not None and self.blacklisted(self.champion):
+            self.champion, self.champion_objective, self.champion_scores = None, math.inf, {}
+
+    def blacklisted(self, gains) -> bool:
+        return any(np.allclose(gains, b, rtol=1e-6, atol=1e-9) for b in self.blacklist)
+
+    def _blacklist_mask(self, x: np.ndarray) -> np.ndarray:
+        if not self.blacklist:
+            return np.zeros(x.shape[0], dtype=bool)
+        b = np.asarray(self.blacklist, float)
+        close = np.isclose(x[:, None, :], b[None, :, :], rtol=1e-6, atol=1e-9).all(axis=2)
+        return close.any(axis=1)
 
     def sea_changed(self, sea: SeaState) -> bool:
         if self.sea is None:
@@ -216,6 +244,7 @@ class OnlineTuner:
             acc = acc & np.asarray(step.accepted, bool)
             viol = viol + _violation(step, j.shape)
         p = x.shape[0]
+        acc[:p] &= ~self._blacklist_mask(np.asarray(x, float))     # rolled back: never accepted
         j_ga = penalised_objective(j[:p], acc[:p], viol[:p], self.cfg.infeasible_penalty,
                                    self.cfg.violation_penalty)
         stats = self.ga.tell(j_ga)
@@ -231,7 +260,7 @@ class OnlineTuner:
             self.active_scores = _row(scores, rows.shape[0] - 1, step)
             self._active_scored_for = active
             self.active_accepted = bool(acc[-1])
-            if acc[-1] and j[-1] < self.champion_objective:
+            if acc[-1] and j[-1] < self.champion_objective and not self.blacklisted(active):
                 # the active gains are the best accepted gains known on this model
                 self.champion, self.champion_objective = active, float(j[-1])
                 self.champion_scores = self.active_scores
@@ -252,6 +281,8 @@ class OnlineTuner:
         """(gains, reason): gains to push now, or (None, why not)."""
         if self.champion is None:
             return None, 'no candidate passes acceptance yet'
+        if self.blacklisted(self.champion):
+            return None, 'the best candidate was rolled back by the controller'
         if self.active is None:
             return None, 'active gains unknown (no controller status)'
         if self._active_scored_for != self.active:

@@ -201,3 +201,26 @@ def test_graded_penalty_leads_a_population_without_acceptable_members_into_the_c
         found[w] = hits
     assert found[10.0] >= 7
     assert found[10.0] >= found[0.0] + 4
+
+
+def test_a_rolled_back_candidate_is_never_proposed_again():
+    t, _ = make()
+    t.set_active((9.0, 90.0, 0.4))
+    t.update_sea(sea())
+    for _ in range(8):
+        t.generation()
+    bad, _ = t.proposal('COMPENSATING')
+    assert bad is not None
+    # the controller's gain watch rolled it back on the real loop: the active gains stay
+    t.rolled_back(bad, 'limit cycle at the rope mode')
+    assert t.blacklisted(bad) and t.champion is None
+    assert t.proposal('COMPENSATING')[0] is None
+    # a new run (the GA seeds from the active gains and may meet the candidate again)
+    t._start_run()
+    for _ in range(8):
+        t.generation()
+        g, _ = t.proposal('COMPENSATING')
+        assert g is None or not np.allclose(g, bad)
+    assert t.champion is not None and not t.blacklisted(t.champion)
+    # a blacklisted row in a population is not accepted
+    assert t._blacklist_mask(np.array([bad, (1.0, 2.0, 0.0)])).tolist() == [True, False]
