@@ -60,4 +60,19 @@ if [ "${HCS_FORCE_BUILD:-0}" = 1 ] || [ ! -f install/setup.bash ] \
   )
   echo "$build_hash" > install/.hcs-build-hash
 fi
+# 3. compile cache of the plant kernels (numba, __pycache__ beside kernels.py): a node's
+#    first plant loads them instead of compiling (~10-25 s). Redone when kernels.py (its
+#    content or mtime: numba's cache key), numba or the interpreter changes, or the cache
+#    files are missing.
+kdir=src/hcs_plant_sim/hcs_plant_sim
+kernel_hash=$(hash_of $kdir/kernels.py; stat -c '%Y %s' $kdir/kernels.py; cat .venv/.hcs-req-hash)
+if [ "$(cat install/.hcs-kernel-hash 2>/dev/null)" != "$kernel_hash" ] \
+   || ! ls $kdir/__pycache__/kernels.advance-*.nbi >/dev/null 2>&1; then
+  (
+    # shellcheck disable=SC1091
+    . .venv/bin/activate
+    PYTHONPATH="$ROOT/src/hcs_plant_sim${PYTHONPATH:+:$PYTHONPATH}" python -m hcs_plant_sim.warm_cache
+  ) || die "compiling the plant kernels failed (python -m hcs_plant_sim.warm_cache names the kernel)"
+  echo "$kernel_hash" > install/.hcs-kernel-hash
+fi
 echo "setup.sh: ready ($(.venv/bin/python -V), install/ built)"
