@@ -17,6 +17,12 @@ Every figure is computed with the one definition in ``hcs_common.metrics``:
 - setpoint steps (plateau to plateau of the status setpoint): overshoot, settling time,
   steady-state error of the truth relative velocity.
 
+Time: every topic is aligned by its messages' own stamps, never by the receive (log)
+time: ``header.stamp``, or for a topic without a header (``/parameter_events``) the MCAP
+``publish_time`` (the publisher's source timestamp); ``time_base`` in the summary names
+which, per topic. ``receive_lag`` gives, per topic, log time minus that stamp
+(p50/p99/max ms, ``hcs_bag.receive_lag``): how late the recorder took each message.
+
 CAN counts come from ``/diagnostics``: cumulative KeyValues per status name. Decoded =
 key ``accepted`` (or ``frames_decoded``), rejected = ``rejected_total`` (or
 ``frames_rejected``), per reason = ``rejected_<reason>`` with a reason of
@@ -32,6 +38,8 @@ import numpy as np
 from hcs_common import metrics
 
 from hcs_bag.bag_reader import Bag
+from hcs_bag.receive_lag import PUBLISH_TIME, lag_of_messages, worst
+from hcs_bag.schema import header_stamp_ns, schema_starts_with_stamp
 
 TRUTH = '/hcs/sim/truth'
 STATUS = '/hcs/controller/status'
@@ -54,6 +62,7 @@ WINCH_FIELDS = ('relative_velocity_mps', 'rope_length_m', 'rope_speed_mps', 'loa
 TUNER_FIELDS = ('generation', 'evaluations', 'best_objective', 'best_kp', 'best_ki', 'best_kd',
                 'mean_objective', 'applied', 'active_kp', 'active_ki', 'active_kd',
                 'sea_dominant_freq_radps', 'sea_amplitude_m')
+LOOP_TOPICS = (MRU, WINCH, STATUS, SERVO, TRUTH)   # the control loop's topics (and its truth)
 FIELDS = {TRUTH: TRUTH_FIELDS, STATUS: STATUS_FIELDS, SERVO: SERVO_FIELDS, MRU: MRU_FIELDS,
           WINCH: WINCH_FIELDS, TUNER: TUNER_FIELDS}
 STRINGS = {STATUS: ('mode',), SERVO: ('mode',), TUNER: ('reason',)}
@@ -77,6 +86,8 @@ class RunData:
     types: dict = field(default_factory=dict)           # topic -> pkg/msg/Type
     series: dict = field(default_factory=dict)          # topic -> {'t': ndarray, field: ndarray}
     diagnostics: list = field(default_factory=list)     # (t, [(name, level, message, {k: v})])
+    receive_lag: dict = field(default_factory=dict)     # topic -> lag figures (receive_lag)
+    time_base: dict = field(default_factory=dict)       # topic -> 'header.stamp' | 'publish_time'
     t0_ns: int = 0
     first_log_ns: int = 0
     last_log_ns: int = 0
@@ -86,13 +97,14 @@ class RunData:
         return bool(s) and len(s['t']) > 0
 
 
-def _stamp_ns(msg, log_time_ns: int) -> int:
+def _stamp_ns(msg, publish_time_ns: int) -> int:
+    """The message's header stamp when it has one that is set, else its publish time."""
     h = getattr(msg, 'header', None)
     if h is not None:
         ns = h.stamp.sec * 1_000_000_000 + h.stamp.nanosec
         if ns > 0:
             return ns
-    return log_time_ns
+    return publish_time_ns
 
 
 def load(path: str) -> RunData:
@@ -106,10 +118,18 @@ def load(path: str) -> RunData:
     run = RunData(path)
     wanted = set(FIELDS) | {DIAG}
     first = last = None
+    stamped: dict[int, bool] = {}   # channel -> its messages start with a header/stamp
+    timing = []   # (topic, log time, header stamp or None, publish time)
     for m in bag.messages():
+        if m.channel_id not in stamped:
+            sch = bag.schemas.get(bag.channels[m.channel_id].schema_id)
+            stamped[m.channel_id] = bool(sch) and schema_starts_with_stamp(sch.data.decode())
         run.counts[m.topic] = run.counts.get(m.topic, 0) + 1
         first = m.log_time_ns if first is None else min(first, m.log_time_ns)
         last = m.log_time_ns if last is None else max(last, m.log_time_ns)
+        timing.append((m.topic, m.log_time_ns,
+                       header_stamp_ns(m.data) if stamped.get(m.channel_id) else None,
+                       m.publish_time_ns))
         if m.topic not in wanted:
             continue
         dec = decoders.get(m.channel_id)
@@ -120,7 +140,7 @@ def load(path: str) -> RunData:
         if dec is None:
             continue
         msg = dec(m.data)
-        t = _stamp_ns(msg, m.log_time_ns)
+        t = _stamp_ns(msg, m.publish_time_ns)
         if m.topic == DIAG:
             run.diagnostics.append((t, [(s.name, _level(s.level), s.message,
                                          {kv.key: kv.value for kv in s.values}) for s in msg.status]))
@@ -131,6 +151,8 @@ def load(path: str) -> RunData:
     run.types = bag.topic_types()
     for topic in run.types:
         run.counts.setdefault(topic, 0)
+    run.receive_lag = lag_of_messages(timing)
+    run.time_base = {t: e['time_base'] for t, e in run.receive_lag.items()}
     run.first_log_ns, run.last_log_ns = first or 0, last or 0
     # common time origin: first truth stamp, else first status, else first log time
     starts = [rows[t][0][0] for t in (TRUTH, STATUS) if rows[t]]
@@ -353,9 +375,20 @@ def summarize(run: RunData) -> dict:
             'errors': 'truth relative_velocity_mps - held status setpoint_mps',
             'saturated': f'|ControllerStatus.output| >= {SATURATION_LEVEL}',
             'can': '/diagnostics KeyValues accepted|frames_decoded, rejected_total|frames_rejected, '
-                   'rejected_<reason>, cumulative per status name, summed'},
+                   'rejected_<reason>, cumulative per status name, summed',
+            'time': 'topics aligned by their stamps, never by log (receive) time: header.stamp, or '
+                    'publish_time (the publisher\'s source timestamp) for a topic without a header; '
+                    'time_base names which per topic; times in s from the first truth (else status) stamp',
+            'receive_lag': 'per topic, MCAP log_time - the stamp of time_base, over the whole file '
+                           '(hcs_bag.receive_lag)'},
         'missing_topics': [t for t in (TRUTH, STATUS, SERVO, MRU, WINCH, DIAG) if not run.counts.get(t)],
     }
+    s['time_base'] = dict(sorted(run.time_base.items()))
+    s['aligned_by_publish_time'] = sorted(t for t, b in run.time_base.items() if b == PUBLISH_TIME)
+    s['receive_lag'] = run.receive_lag
+    loop = [t for t in LOOP_TOPICS if t in run.receive_lag]
+    wt, wp = worst(run.receive_lag, loop)
+    s['receive_lag_loop_worst'] = {'topic': wt, 'p99_ms': wp, 'topics': loop}
     dur = s['duration_s'] or 0.0
     s['message_rates_hz'] = {t: _num(n / dur) if dur > 0 else None for t, n in s['message_counts'].items()}
     counters = can_counters(run.diagnostics)

@@ -1,4 +1,7 @@
-"""report.png (and an optional report.html) from a loaded run (matplotlib Agg, ROS-free)."""
+"""report.png (and an optional report.html) from a loaded run (matplotlib Agg, ROS-free).
+
+The time axis of every panel is the messages' stamp (header.stamp, else publish time:
+``report.load``), never the receive time, so a mode change shows when it happened."""
 from __future__ import annotations
 
 import html
@@ -143,7 +146,7 @@ def plot(run: RunData, summary: dict, path: str) -> None:
         a2.set_ylabel('objective J', color='tab:gray')
         _legend(a2, loc='lower right', fontsize=8)
     a.set_ylabel('gain')
-    a.set_xlabel('time since first sample [s]')
+    a.set_xlabel('stamp (header.stamp; publish time without a header) since the first truth stamp [s]')
     a.set_title('Controller gains (and GA tuner)', loc='left', fontsize=10)
     _legend(a, loc='upper left', fontsize=8, ncol=4)
 
@@ -152,6 +155,9 @@ def plot(run: RunData, summary: dict, path: str) -> None:
             f'RMS tracking error {_fmt(summary.get("rms_tracking_error_mps"), " m/s")}   '
             f'max |error| {_fmt(summary.get("max_abs_error_mps"), " m/s")}   '
             f'CAN decoded/rejected {can.get("frames_decoded", "n/a")}/{can.get("frames_rejected", "n/a")}')
+    lw = summary.get('receive_lag_loop_worst') or {}
+    if lw.get('topic'):
+        head += f'   recorder lag p99 {_fmt(lw["p99_ms"], " ms", 1)} ({lw["topic"]})'
     missing = summary.get('missing_topics')
     if missing:
         head += '\nmissing topics: ' + ', '.join(missing)

@@ -178,6 +178,23 @@ def starts_with_stamp(type_str: str) -> bool:
         'std_msgs/Header', 'builtin_interfaces/Time')
 
 
+def schema_starts_with_stamp(schema: str) -> bool:
+    """starts_with_stamp from a ros2msg schema text (a recording's own schema, no
+    installed package needed): the first field of the top-level definition."""
+    top = schema.split(SEPARATOR, 1)[0]
+    for raw in top.splitlines():
+        line = raw.split('#', 1)[0].strip()
+        if not line:
+            continue
+        m = _FIELD_RE.match(line)
+        if not m or m.group(4):
+            continue            # unparsable or a constant: not a field
+        return m.group(2) is None and m.group(1) in (
+            'std_msgs/Header', 'Header', 'std_msgs/msg/Header', 'builtin_interfaces/Time',
+            'builtin_interfaces/msg/Time')
+    return False
+
+
 def header_stamp_ns(data: bytes | memoryview) -> int | None:
     """Stamp (ns) at the start of a CDR message whose first field is a Header/Time."""
     if len(data) < 12:
