@@ -10,8 +10,9 @@ Every gain change while compensating (from the tuner or anyone else) is watched 
     there, Q = 2: the sea's 0.3-1.5 rad/s is an order below w0) rises above
     `band_ratio_limit` x its level before the change (and above `band_floor`). A
     change that takes the loop past its delay margin (gain_limits.py) rings exactly there.
-The verdict comes as soon as either shows (after window_s / 5 of compensation, the moving
-RMS's settling time), not only at the end of the window. A trip hands back the last good
+The verdict comes as soon as either shows (from two rope-mode periods after the change:
+the moving RMS starts as the plain mean of what it has seen), not only at the end of the
+window. A trip hands back the last good
 gains; surviving the window makes the new gains the good ones. A further change during a
 watch is watched on its own, but the last good gains stay those from before the first.
 Samples outside COMPENSATING neither count towards the window nor update the reference.
@@ -101,6 +102,10 @@ class GainWatch:
         self.fast_e2 = _MovingMeanSquare(self.window_s / 5.0)
         self.fast_b2 = _MovingMeanSquare(self.window_s / 5.0)
         self.limits = (math.inf, math.inf)
+        self.reference = (math.nan, math.nan)   # error and band RMS before the watched change
+        # the first verdict: two periods of the rope mode (the band-pass and the moving RMS
+        # see a ringing by then), or window_s / 5 if shorter
+        self.min_verdict_s = min(self.window_s / 5.0, 2.0 * 2.0 * math.pi / self.w0_ref)
         self.watches = 0
         self.passed = 0
         self.rollbacks = 0
@@ -122,6 +127,7 @@ class GainWatch:
             b_ref = math.sqrt(self.ref_b2.value)
             self.limits = (max(self.growth_limit * e_ref, self.error_floor_mps),
                            max(self.band_ratio_limit * b_ref, self.band_floor))
+            self.reference = (e_ref, b_ref)
         self.candidate = gains
         self.watched_s = 0.0
         self.fast_e2.reset()
@@ -144,14 +150,15 @@ class GainWatch:
         e2 = self.fast_e2.step(error_mps * error_mps, dt_s)
         b2 = self.fast_b2.step(b * b, dt_s)
         self.watched_s += dt_s
-        if self.watched_s >= self.window_s / 5.0:
+        if self.watched_s >= self.min_verdict_s:
             e_rms, b_rms = math.sqrt(e2), math.sqrt(b2)
             reason = None
             if e_rms > self.limits[0]:
-                reason = f'error growth: RMS {e_rms:.4f} m/s > {self.limits[0]:.4f}'
+                reason = (f'error growth: RMS {e_rms:.4f} m/s > {self.limits[0]:.4f} (RMS before '
+                          f'{self.reference[0]:.4f})')
             elif b_rms > self.limits[1]:
                 reason = (f'limit cycle at the rope mode ({w0:.1f} rad/s): band RMS {b_rms:.4f} '
-                          f'> {self.limits[1]:.4f}')
+                          f'> {self.limits[1]:.4f} (before {self.reference[1]:.4f})')
             if reason is not None:
                 v = Verdict(self.candidate, self.good, reason + f' after {self.watched_s:.2f} s')
                 self.candidate = None
