@@ -15,11 +15,15 @@ t_in just before the WINCH_RELVEL frame is handed to the bus, t_out when the
 SERVO_CMD frame arrives from it.
 
 Pairing is exact, not "the next frame after": for the run the controller uses
-kp = 1, ki = kd = 0, setpoint 0, no rate limit, so its spool command is -measurement;
-frame i carries relative velocity (i mod 1000 - 500) * 1e-4 m/s and the SERVO_CMD
-value names the frame it was computed from (first response per frame counts;
-frames without a response are reported as `unanswered`). The gains do not change
-the path being timed.
+kp = KP (inside the accepted gain box), ki = kd = 0, setpoint 0, so its spool command is
+-KP * measurement; frame i carries relative velocity (i mod 1000 - 500) * 1e-4 m/s and the
+SERVO_CMD value names the frame it was computed from (first response per frame counts;
+frames without a response are reported as `unanswered`). The configured output rate limit
+(max_output_step) stays in force: the command moves by at most that much per period, which
+consecutive frames (KP * 1e-4 apart) never reach; only the sawtooth's wrap (frame code 0
+after 999) jumps by more, so the first WRAP_FRAMES codes after a wrap are limited on their
+way and are left out of the pairing (`excluded_at_wrap`). The gains do not change the path
+being timed.
 
 MRU frames come at min(rate, 200) Hz; the controller's input watchdogs are set to
 100 ms for the run (WATCHDOG_S below); everything else is config/*.yaml. A HOLD
@@ -63,6 +67,7 @@ import numpy as np
 
 from hcs_can.bus import open_bus
 from hcs_can.codec import CanCodec
+from hcs_common.config import load_yaml
 from hcs_sim_tools.graph import repo_root, start_graph
 from hcs_sim_tools.graph_spec import hcs_graph
 from hcs_sim_tools.device_sim import DeviceEmulator, FrameRecorder
@@ -73,6 +78,11 @@ OUT = ROOT / 'runs' / 'bench' / 'loop.json'
 LOGS = ROOT / 'runs' / 'bench' / 'loop_logs'
 CODES = 1000
 STEP_MPS = 1e-4
+KP = 0.5
+# frames after a sawtooth wrap whose command the output rate limit still holds back:
+# the wrap asks for KP * CODES * STEP_MPS at once, max_output_step allows that much a period
+MAX_OUTPUT_STEP = load_yaml(ROOT / 'config' / 'controller.yaml')['controller']['ros__parameters']['max_output_step']
+WRAP_FRAMES = int(np.ceil(KP * CODES * STEP_MPS / MAX_OUTPUT_STEP)) + 1
 ECHO_ID_OUT, ECHO_ID_BACK = 0x7F0, 0x7F1
 COMPENSATING = MODE_ENUM['COMPENSATING']
 TARGETS = {'200': {'separate_p99_ms': 2.0, 'single_process_p99_ms': 1.0, 'missed': 0}}
@@ -150,9 +160,9 @@ RECORDER_PRIORITY = 60
 
 
 def controller_params(rate_hz: float) -> dict:
-    return {'loop_rate_hz': float(rate_hz), 'kp': 1.0, 'ki': 0.0, 'kd': 0.0,
-            'antiwindup': 'none', 'max_output_step': 2.0, 'setpoint_mps': 0.0,
-            'setpoint_ramp_mps2': 100.0, 'feedforward_enabled': False,
+    return {'loop_rate_hz': float(rate_hz), 'kp': KP, 'ki': 0.0, 'kd': 0.0,
+            'antiwindup': 'none', 'setpoint_mps': 0.0, 'setpoint_ramp_mps2': 1.0,
+            'feedforward_enabled': False,
             # one spool gain both ways (no valve-gain inverse): the command stays -measurement
             'spool_hoist_speed_mps': 0.0, 'spool_payout_speed_mps': 0.0,
             'mru_timeout_s': WATCHDOG_S, 'sensor_timeout_s': WATCHDOG_S}
@@ -329,13 +339,16 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
         frames = [(t, d) for t, d in all_frames if d.signals['Servo_Mode'] == COMPENSATING]
         by_code: dict[int, list[float]] = {}
         for t, d in frames:
-            code = int(round(-d.signals['Servo_SpoolCommand'] / STEP_MPS)) + CODES // 2
+            code = int(round(-d.signals['Servo_SpoolCommand'] / (KP * STEP_MPS))) + CODES // 2
             by_code.setdefault(code, []).append(t)
         with lock:
             t_of_seq = {q: t for t, q in sent}
         lat = []
-        unanswered = 0
+        unanswered = excluded = 0
         for t_in, seq in triggers:
+            if seq % CODES < WRAP_FRAMES:
+                excluded += 1
+                continue
             outs = by_code.get(seq % CODES, [])
             i = np.searchsorted(outs, t_in)
             # the first response after t_in, and before the frame that carries the same
@@ -351,7 +364,8 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
                      frames=np.array([(t, d.signals['Servo_SpoolCommand']) for t, d in frames]))
         res = stats_ms(lat)
         res.update({'missed': int(missed1 - missed0), 'missed_window_s': round(td1 - td0, 2),
-                    'unanswered': unanswered, 'triggers': len(triggers),
+                    'unanswered': unanswered, 'excluded_at_wrap': excluded,
+                    'triggers': len(triggers),
                     'device_late_sends': device_late,
                     'servo_frames': len(all_frames), 'servo_frames_compensating': len(frames),
                     'window_s': round(t1 - t0, 2),
