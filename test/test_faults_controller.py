@@ -26,12 +26,13 @@ pytest.importorskip('rclpy')
 pytest.importorskip('hcs_controller.nodes.controller_node')
 from hcs_sim_tools.device_rig import DeviceRig  # noqa: E402
 from hcs_sim_tools.probe import Probe  # noqa: E402
+from hcs_common.modes import SAFE_MODE_NAMES
 
 CODEC = CanCodec()
 # the emulated devices stand for hardware: SCHED_FIFO below the control path (as plant_sim)
 DEVICE_PRIORITY = 40
 BOUND_S = 2.0
-SAFE = {MODE_ENUM['HOLD'], MODE_ENUM['FAULT'], MODE_ENUM['STOP']}
+SAFE = {MODE_ENUM[m] for m in SAFE_MODE_NAMES}
 DRIVERS = ('mru_driver', 'winch_sensor_driver', 'servo_driver')
 # Input watchdogs of the controller for these tests: 100 ms instead of 3 periods (15 ms),
 # so a scheduling hiccup of this loaded machine does not HOLD the loop before the fault
@@ -77,7 +78,7 @@ class Rig(DeviceRig):
 
         def ready():
             m = self.mode()
-            if m in ('HOLD', 'FAULT', 'STOP'):
+            if m in SAFE_MODE_NAMES:
                 request('RESET')
             if self.mode() in ('IDLE', ''):
                 request('ARMED')

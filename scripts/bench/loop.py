@@ -68,6 +68,7 @@ import numpy as np
 from hcs_can.bus import open_bus
 from hcs_can.codec import CanCodec
 from hcs_common.config import load_yaml
+from hcs_common.modes import SAFE_MODE_NAMES
 from hcs_sim_tools.graph import repo_root, start_graph
 from hcs_sim_tools.graph_spec import hcs_graph
 from hcs_sim_tools.device_sim import DeviceEmulator, FrameRecorder
@@ -250,7 +251,7 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
 
         def arm():
             m = mode()
-            if m in ('HOLD', 'FAULT', 'STOP'):
+            if m in SAFE_MODE_NAMES:
                 m = request('RESET')
             if m == 'IDLE':
                 m = request('ARMED')

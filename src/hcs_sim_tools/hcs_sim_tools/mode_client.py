@@ -36,9 +36,11 @@ from hcs_common.config import ConfigError, load_yaml
 from hcs_common.ros_helpers import (CONFIG_ERRORS, check_shared_overrides, configuration_error,
                                     declare_parameters, init, make_executor, param)
 from hcs_msgs.srv import SetMode
+from hcs_controller.modes import REQUESTS
 
 NODE_NAME = 'mode_client'
-TIMELINE_MODES = ('IDLE', 'ARMED', 'COMPENSATING', 'HOLD', 'STOP', 'RESET')
+# what a timeline step may ask for: the controller's own set of mode requests
+TIMELINE_MODES = REQUESTS
 CLOCKS = ('sim', 'wall')   # the timeline clocks of run_timeline
 PARAMS = [
     param('service_timeout_s', 'double', 'wait this long for the service / a response', min=0.1,
