@@ -118,4 +118,5 @@ def info_text(info: BagInfo) -> str:
     for i, t in enumerate(topics):
         lines.append((label if i == 0 else pad) + f'Topic: {t.name} | Type: {t.type} | '
                      f'Count: {t.count} | Serialization Format: {t.serialization_format}')
+    lines += [f"{'Service:':<19}0", 'Service information: ']   # hcs records no services
     return '\n'.join(lines)

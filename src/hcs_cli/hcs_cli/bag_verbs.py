@@ -23,7 +23,8 @@ def info(args) -> int:
     except (FileNotFoundError, ValueError) as exc:
         raise Usage(str(exc)) from None
     except BagError as exc:
-        raise Failed(str(exc)) from None
+        raise Failed(f'{exc} (still being written, or cut by a crash: '
+                     f'hcs bag recover {args.bag} -o FIXED.mcap)') from None
     return 0
 
 

@@ -21,7 +21,7 @@ import sys
 
 from hcs_cli.errors import USAGE, CliError
 
-DEFAULT_SPIN_TIME_S = float(os.environ.get('HCS_SPIN_TIME', '2.0'))
+DEFAULT_SPIN_TIME_S = float(os.environ.get('HCS_SPIN_TIME', '5.0'))
 
 
 def _float_pos(text: str) -> float:

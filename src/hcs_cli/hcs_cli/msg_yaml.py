@@ -27,7 +27,8 @@ def _plain(value):
     if is_message(value):
         return to_dict(value)
     if isinstance(value, (bytes, bytearray)):
-        return list(value)
+        # a `byte` field is bytes of length 1 in rosidl Python: its number
+        return value[0] if len(value) == 1 else list(value)
     if isinstance(value, (list, tuple, array.array)) or type(value).__module__ == 'numpy':
         if hasattr(value, 'tolist') and not isinstance(value, (list, tuple)):
             value = value.tolist()
@@ -134,6 +135,65 @@ def _class_of(namespaced_type):
     return getattr(module, namespaced_type.name)
 
 
+_INT_RANGES = {f'{sign}int{bits}': ((-(1 << (bits - 1)), (1 << (bits - 1)) - 1) if sign == ''
+                                     else (0, (1 << bits) - 1))
+               for sign in ('', 'u') for bits in (8, 16, 32, 64)}
+_INT_RANGES.update({'char': (0, 255), 'octet': (0, 255)})
+_FLOATS = {'float': 3.4028234663852886e38, 'double': 1.7976931348623157e308, 'long double': math.inf}
+
+
+def _scalar(type_name: str, value, where: str):
+    """`value` checked against the field type of get_fields_and_field_types() (the
+    generated setters check only when ROS_PYTHON_CHECK_FIELDS=1); ValueError naming
+    the field."""
+    base = type_name.split('<', 1)[0]
+    if base in _FLOATS:
+        if isinstance(value, str):
+            special = special_float(value)
+            if special is not None:
+                return special
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f'{where}: {value!r} is not a number (field type {type_name})')
+        value = float(value)
+        if math.isfinite(value) and abs(value) > _FLOATS[base]:
+            raise ValueError(f'{where}: {value!r} is out of range for {type_name}')
+        return value
+    if base in _INT_RANGES:
+        if isinstance(value, (bytes, bytearray)) and len(value) == 1:
+            value = value[0]
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f'{where}: {value!r} is not an integer (field type {type_name})')
+        lo, hi = _INT_RANGES[base]
+        if not lo <= value <= hi:
+            raise ValueError(f'{where}: {value} is out of range [{lo}, {hi}] for {type_name}')
+        return bytes([value]) if base == 'octet' else value
+    if base == 'boolean':
+        if not isinstance(value, bool):
+            raise ValueError(f'{where}: {value!r} is not true/false (field type boolean)')
+        return value
+    if base in ('string', 'wstring'):
+        if not isinstance(value, str):
+            raise ValueError(f'{where}: {value!r} is not a string (quote it in YAML)')
+        bound = type_name.split('<', 1)[1].rstrip('>') if '<' in type_name else ''
+        if bound.isdigit() and len(value) > int(bound):
+            raise ValueError(f'{where}: string longer than {bound} characters')
+        return value
+    return value
+
+
+def _element_type(type_name: str) -> tuple[str, int | None, bool]:
+    """(element type, length bound, fixed) of 'sequence<T>', 'sequence<T, N>', 'T[N]';
+    ('', None, False) for a non-array type."""
+    if type_name.startswith('sequence<'):
+        inner = type_name[len('sequence<'):-1]
+        t, _, n = inner.partition(',')
+        return t.strip(), int(n) if n.strip() else None, False
+    if type_name.endswith(']') and '[' in type_name:
+        t, _, n = type_name[:-1].rpartition('[')
+        return t, int(n), True
+    return '', None, False
+
+
 def set_fields(msg, values, path: str = ''):
     """Fill `msg` from a mapping (YAML); returns msg. ValueError naming the field path
     for an unknown field or a value of the wrong type or range."""
@@ -142,51 +202,40 @@ def set_fields(msg, values, path: str = ''):
     if not isinstance(values, dict):
         raise ValueError(f"{path or type(msg).__name__}: expected a mapping of fields, "
                          f"got {values!r}")
-    names = fields(msg)
-    slots = dict(zip(names, type(msg).SLOT_TYPES))
+    types = type(msg).get_fields_and_field_types()
+    slots = dict(zip(types, type(msg).SLOT_TYPES))
     for key, value in values.items():
         where = f'{path}.{key}' if path else str(key)
         if key not in slots:
             raise ValueError(f"{where}: no such field in {type(msg).__name__}; "
-                             f"fields: {', '.join(names)}")
+                             f"fields: {', '.join(types)}")
         current = getattr(msg, key)
-        slot = slots[key]
         if is_message(current):
             set_fields(current, value, where)
             continue
-        value_type = getattr(slot, 'value_type', None)
-        if value_type is not None and hasattr(value_type, 'namespaces'):
+        element, bound, fixed = _element_type(types[key])
+        if element:
             if not isinstance(value, list):
-                raise ValueError(f'{where}: expected a list of {value_type.name}, got {value!r}')
-            cls = _class_of(value_type)
-            value = [set_fields(cls(), v, f'{where}[{i}]') for i, v in enumerate(value)]
+                raise ValueError(f'{where}: expected a list ({types[key]}), got {value!r}')
+            if fixed and len(value) != bound:
+                raise ValueError(f'{where}: {len(value)} items, {types[key]} holds exactly {bound}')
+            if bound is not None and not fixed and len(value) > bound:
+                raise ValueError(f'{where}: {len(value)} items, {types[key]} holds at most {bound}')
+            value_type = slots[key].value_type
+            if hasattr(value_type, 'namespaces'):
+                cls = _class_of(value_type)
+                value = [set_fields(cls(), v, f'{where}[{i}]') for i, v in enumerate(value)]
+            else:
+                value = [_scalar(element, v, f'{where}[{i}]') for i, v in enumerate(value)]
+                if element == 'octet':
+                    value = [b[0] for b in value]   # array.array / bytes of the numbers
         else:
-            value = _coerce(current, value, where)
+            value = _scalar(types[key], value, where)
         try:
             setattr(msg, key, value)
         except (AssertionError, TypeError, ValueError, OverflowError) as exc:
             raise ValueError(f'{where}: {value!r} refused: {exc}') from None
     return msg
-
-
-def _coerce(current, value, where: str):
-    """YAML's int for a float field, a list for an array field: what ros2 converts."""
-    if isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    if isinstance(current, float) and isinstance(value, str):
-        number = special_float(value)
-        if number is not None:
-            return number
-    if isinstance(_plain(current), list) and isinstance(value, list) and current is not None:
-        sample = _plain(current)
-        if sample and isinstance(sample[0], float):
-            return [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
-        typecode = getattr(current, 'typecode', None)
-        if typecode in ('f', 'd'):
-            return [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
-    if isinstance(current, (list, tuple, array.array)) and not isinstance(value, list):
-        raise ValueError(f'{where}: expected a list, got {value!r}')
-    return value
 
 
 _SPECIAL = {'nan': math.nan, '+nan': math.nan, '-nan': math.nan, 'inf': math.inf,

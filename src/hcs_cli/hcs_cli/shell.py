@@ -1,9 +1,11 @@
 """The rclpy side of `hcs`: one hidden node, graph look-ups that wait for discovery,
 and type resolution. Imported only by the verbs that talk to the graph.
 
-A fresh process sees the graph only once discovery has run: a look-up of one name
-returns as soon as it is seen and concludes "unknown" only after `spin_time_s`; a
-list waits `spin_time_s` and reports what was seen by then.
+A fresh process sees the graph only once discovery has run: the other participants
+answer with their periodic announcement (every 3 s, Fast DDS's default), later on a
+loaded machine. A look-up of one name returns as soon as it is seen and concludes
+"unknown" only after `spin_time_s` (default 5 s, --spin-time or HCS_SPIN_TIME); a
+list waits `spin_time_s` and then until the graph has been quiet for QUIET_S.
 """
 from __future__ import annotations
 
@@ -20,11 +22,17 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 
 import rclpy  # noqa: E402
-from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,  # noqa: E402
                        ReliabilityPolicy)
 
+QUIET_S = 1.0
 _SRV_RE = re.compile(r'([a-z][a-z0-9_]*)/(?:srv/)?([A-Z][A-Za-z0-9]*)\Z')
+
+
+def _check_ok() -> None:
+    """rclpy's SIGINT handler shuts the context down: end the verb as Ctrl-C does."""
+    if not rclpy.ok():
+        raise KeyboardInterrupt
 
 
 def absolute(name: str) -> str:
@@ -38,13 +46,14 @@ def _hidden(name: str) -> bool:
 class Session:
     """One hidden node on the caller's ROS_DOMAIN_ID; use as a context manager."""
 
-    def __init__(self, spin_time_s: float = 2.0):
+    def __init__(self, spin_time_s: float = 5.0):
         self.spin_time_s = float(spin_time_s)
         self._t0 = time.monotonic()
         rclpy.init(args=[])
         self.node = rclpy.create_node(f'_hcs_cli_{os.getpid()}', start_parameter_services=False,
                                       enable_rosout=False)
-        self.executor = SingleThreadedExecutor()
+        from hcs_common.executors import make_executor
+        self.executor = make_executor('events')   # less CPU per callback: hz keeps up at 200 Hz
         self.executor.add_node(self.node)
 
     def __enter__(self):
@@ -64,7 +73,8 @@ class Session:
     # ------------------------------------------------------------ spinning
     def spin_for(self, duration_s: float) -> None:
         end = time.monotonic() + duration_s
-        while rclpy.ok():
+        while True:
+            _check_ok()
             left = end - time.monotonic()
             if left <= 0:
                 return
@@ -73,18 +83,36 @@ class Session:
     def spin_until(self, predicate, timeout_s: float | None) -> bool:
         """Spin until predicate() is true (True) or timeout_s passed (False; None = never)."""
         end = None if timeout_s is None else time.monotonic() + timeout_s
-        while rclpy.ok():
+        while True:
+            _check_ok()
             if predicate():
                 return True
             if end is not None and time.monotonic() >= end:
                 return False
             self.executor.spin_once(timeout_sec=0.05 if end is None else
                                     max(0.0, min(0.05, end - time.monotonic())))
-        return False
 
-    def discovered(self) -> None:
-        """Let discovery run for what is left of spin_time_s since the session began."""
-        self.spin_for(self.spin_time_s - (time.monotonic() - self._t0))
+    def _graph_key(self):
+        n = self.node
+        return (tuple(sorted(t for t, _ in n.get_topic_names_and_types())),
+                tuple(sorted(n.get_node_names_and_namespaces())),
+                tuple(sorted(s for s, _ in n.get_service_names_and_types())))
+
+    def discovered(self, quiet_s: float = QUIET_S) -> None:
+        """Spin until spin_time_s since the session began and the graph has not changed
+        for quiet_s (participants are discovered one by one, up to ~1 s apart under
+        load), at most 3 * spin_time_s."""
+        cap = self._t0 + 3 * self.spin_time_s
+        key, changed = self._graph_key(), time.monotonic()
+        while True:
+            _check_ok()
+            now = time.monotonic()
+            if now >= cap or (now - self._t0 >= self.spin_time_s and now - changed >= quiet_s):
+                return
+            self.executor.spin_once(timeout_sec=0.05)
+            k = self._graph_key()
+            if k != key:
+                key, changed = k, time.monotonic()
 
     def _look_up(self, find):
         """find() -> value or None, retried until spin_time_s since the session began."""
@@ -136,8 +164,9 @@ class Session:
             raise Usage(f"unknown node '{want}'; nodes: {known}")
         return hit
 
-    def services(self) -> dict[str, list[str]]:
-        return {n: list(t) for n, t in self.node.get_service_names_and_types()}
+    def services(self, hidden: bool = False) -> dict[str, list[str]]:
+        return {n: list(t) for n, t in self.node.get_service_names_and_types()
+                if hidden or not _hidden(n)}
 
     def service_types(self, name: str) -> list[str]:
         name = absolute(name)

@@ -64,6 +64,8 @@ def hz(args) -> int:
         cls = message_class(s.topic_types(topic)[0])
         _wait_first_publisher(s, topic)
         window = RateWindow(args.window)
+        # arrival time in this process; min/max/std carry its scheduling delays, the
+        # average over the window does not (nothing is lost: depth 1000, reliable)
         s.node.create_subscription(cls, topic, lambda _raw: window.add(time.monotonic()),
                                    qos_for_publishers(s, topic, 1000), raw=True)
         end = None if args.duration is None else time.monotonic() + args.duration
@@ -85,9 +87,9 @@ def hz(args) -> int:
     return 0
 
 
-_QOS_NAMES = {'reliability': ('SYSTEM_DEFAULT', 'RELIABLE', 'BEST_EFFORT'),
-              'durability': ('SYSTEM_DEFAULT', 'TRANSIENT_LOCAL', 'VOLATILE'),
-              'history': ('SYSTEM_DEFAULT', 'KEEP_LAST', 'KEEP_ALL')}
+_QOS_NAMES = {'reliability': ('SYSTEM_DEFAULT', 'RELIABLE', 'BEST_EFFORT', 'UNKNOWN'),
+              'durability': ('SYSTEM_DEFAULT', 'TRANSIENT_LOCAL', 'VOLATILE', 'UNKNOWN'),
+              'history': ('SYSTEM_DEFAULT', 'KEEP_LAST', 'KEEP_ALL', 'UNKNOWN')}
 
 
 def _qos_text(q) -> list[str]:
