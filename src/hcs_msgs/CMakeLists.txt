@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PlantTruth.msg"
   "msg/TuningReport.msg"
   "msg/EStop.msg"
+  "msg/ServoStatus.msg"
   "srv/SetMode.srv"
   DEPENDENCIES std_msgs
 )

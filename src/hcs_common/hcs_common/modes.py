@@ -37,13 +37,16 @@ FAULT_ROPE_SPEED = 32
 FAULT_OVER_PRESSURE = 64
 FAULT_ESTOP = 128
 FAULT_BAD_SETPOINT = 256
+# the actuator is not doing what is commanded (servo driver or amplifier latched, brake
+# held, status lost): hcs_controller.actuator
+FAULT_ACTUATOR = 1024
 
 # bit -> name without the FAULT_ prefix, from the constants above (defined before the masks)
 FLAG_NAMES = {value: name[len('FAULT_'):] for name, value in dict(globals()).items()
               if name.startswith('FAULT_')}
 TIMEOUT_FLAGS = FAULT_MRU_TIMEOUT | FAULT_SENSOR_TIMEOUT
 FAULT_FLAGS = (FAULT_NON_FINITE | FAULT_INVALID_STATUS | FAULT_ROPE_LENGTH | FAULT_ROPE_SPEED
-               | FAULT_OVER_PRESSURE | FAULT_BAD_SETPOINT)
+               | FAULT_OVER_PRESSURE | FAULT_BAD_SETPOINT | FAULT_ACTUATOR)
 
 
 def flag_names(flags: int) -> list[str]:

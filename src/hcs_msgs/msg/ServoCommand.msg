@@ -9,3 +9,12 @@ string mode
 # step (timer step, mode change, E-stop). The servo driver reports send time minus this
 # as the input-to-output latency of the control stack on /diagnostics.
 int64 measurement_stamp_ns
+# Command authority (CONTRACTS.md). The controller's random non-zero 64-bit token, drawn
+# at start; the servo driver takes a new token only in ARMED while its own output is safe
+# (spool 0, brake engaged) and refuses every other token (counted, FAULT latched).
+uint64 authority_token
+# +1 per command of that token, from 1; a gap or a repeat is refused (FAULT latched)
+uint64 sequence
+# RESET requests the controller accepted since it started; an increase from the token
+# in authority clears the servo driver's latched trip (not in COMPENSATING)
+uint32 reset_count
