@@ -22,7 +22,7 @@ SRC = ROOT / 'src'
 
 # hcs_cli, the operator's console command, is held to the production rules too
 PRODUCTION = ('hcs_common', 'hcs_can', 'hcs_drivers', 'hcs_controller', 'hcs_ga_tuner', 'hcs_bag',
-              'hcs_cli')
+              'hcs_cli', 'hcs_live')
 OTHER_PACKAGES = ('hcs_msgs', 'hcs_plant_sim', 'hcs_sim_tools')  # interfaces, simulation
 NOT_PRODUCTION = ('hcs_can.sim',)                  # simulation-only parts of a production package
 SIMULATION = ('hcs_sim_tools', 'hcs_can.sim')

@@ -1,0 +1,1 @@
+"""hcs live view: Foxglove WebSocket bridge and the operator page."""
