@@ -35,8 +35,9 @@ def words(parser: argparse.ArgumentParser, request: list[str]) -> list[str]:
 def bash_script(parser: argparse.ArgumentParser) -> str:
     t = tree(parser)
     cases = '\n'.join(f'      {verb}) subs="{" ".join(subs)}";;' for verb, subs in t.items() if subs)
-    dyn = '\n'.join(f'      "{v} {s}") COMPREPLY=($(compgen -W "$(hcs {kind[:-1]} list 2>/dev/null)" -- "$cur"));;'
-                    for (v, s), kind in _DYNAMIC.items())
+    # names with and without the leading slash (hcs takes both)
+    dyn = '\n'.join(f'      "{v} {s}") COMPREPLY=($(compgen -W "$(hcs {kind[:-1]} list 2>/dev/null '
+                    f'| sed \'p; s#^/##\')" -- "$cur"));;' for (v, s), kind in _DYNAMIC.items())
     mode_choices = ''
     for action in _subparsers(parser)['mode']._actions:
         if action.dest == 'mode_verb':
