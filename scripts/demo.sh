@@ -2,6 +2,7 @@
 # The main job: the whole hcs graph against the simulated plant, recorded, with a report.
 #
 #   ./scripts/demo.sh [--scenario NAME] [--duration S] [--out DIR | --runs DIR] [--no-tuner] [--no-compensation]
+#                     [--live [--allow-commands]]   (Foxglove bridge + operator page on 127.0.0.1)
 #
 # Every node runs as its own process (what `ros2 run <pkg> <exe>` starts), configured
 # by its YAML in config/ (the graph: src/hcs_sim_tools/hcs_sim_tools/graph_spec.py).
@@ -15,7 +16,7 @@ cd "$ROOT"
 SCENARIO=paper_case1
 DURATION=60
 ARGS=()
-usage() { sed -n '2,10p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,11p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) SCENARIO=${2:?--scenario needs a name}; shift 2 ;;
@@ -26,7 +27,7 @@ while [ $# -gt 0 ]; do
     --out=*) ARGS+=(--out "${1#*=}"); shift ;;
     --runs) ARGS+=(--runs "${2:?--runs needs a folder}"); shift 2 ;;
     --runs=*) ARGS+=(--runs "${1#*=}"); shift ;;
-    --no-tuner|--no-compensation) ARGS+=("$1"); shift ;;
+    --no-tuner|--no-compensation|--live|--allow-commands) ARGS+=("$1"); shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "demo.sh: unknown option '$1'" >&2; usage >&2; exit 2 ;;
   esac

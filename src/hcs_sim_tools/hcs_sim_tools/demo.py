@@ -2,7 +2,7 @@
 against the simulated plant, recorded, then the report.
 
   python -m hcs_sim_tools.demo [--scenario NAME] [--duration S] [--out DIR | --runs DIR]
-                               [--no-tuner] [--no-compensation]
+                               [--no-tuner] [--no-compensation] [--live [--allow-commands]]
 
 Output: a new folder per run, RUNS/<UTC time>/ (RUNS defaults to runs/ of the
 repository) with RUNS/latest linking to it, or --out DIR, which must not hold a
@@ -13,6 +13,10 @@ The duration counts from when every node's readiness signal was seen (the plant'
 truth, the drivers' messages, the controller's status, ...); mode_client follows
 the scenario's timeline from then. A node that dies is named with its log and the
 exit code is 1; an unknown scenario or an occupied --out folder exits 2.
+
+--live adds the Foxglove bridge and operator page (hcs_live foxglove_bridge,
+config/foxglove_bridge.yaml) and prints the addresses to open; --allow-commands lets
+the page's mode buttons call set_mode (read-only without it).
 """
 from __future__ import annotations
 
@@ -107,10 +111,26 @@ def parse(argv):
                        help='parent of the per-run folders (default: runs/)')
     ap.add_argument('--no-tuner', dest='tuner', action='store_false')
     ap.add_argument('--no-compensation', dest='compensation', action='store_false')
+    ap.add_argument('--live', action='store_true', help='Foxglove bridge and operator page (127.0.0.1)')
+    ap.add_argument('--allow-commands', action='store_true',
+                    help='with --live: the page\'s mode buttons call set_mode')
     a = ap.parse_args(argv)
+    if a.allow_commands and not a.live:
+        ap.error('--allow-commands needs --live')
     if not a.duration >= 0:
         ap.error(f'--duration must be a number of seconds, got {a.duration}')
     return a
+
+
+def say_live_urls(allow_commands: bool) -> None:
+    """Where to point Foxglove and a browser (config/foxglove_bridge.yaml's addresses)."""
+    from hcs_common.config import load_params_file
+    from hcs_common.paths import config_dir
+    p = load_params_file(config_dir() / 'foxglove_bridge.yaml')['foxglove_bridge']
+    say(f"live: Foxglove -> Open connection -> Foxglove WebSocket ws://{p['host']}:{p['port']} "
+        f"(layout: config/foxglove_layout.json)")
+    say(f"live: operator page http://{p['page_host']}:{p['page_port']}/ "
+        f"({'mode buttons active' if allow_commands else 'read-only'})")
 
 
 class Interrupted(Exception):
@@ -134,7 +154,9 @@ def run(args) -> int:
     out = out_folder(args).resolve()
     logs = out / 'logs'
     spec = hcs_graph('separate', tuner=args.tuner, compensation=args.compensation,
-                     scenario=args.scenario, setpoint=setpoint, recording=str(out / 'run.mcap'))
+                     scenario=args.scenario, setpoint=setpoint, recording=str(out / 'run.mcap'),
+                     live=args.live,
+                     overrides={'foxglove_bridge': {'allow_commands': True}} if args.allow_commands else None)
     say(f'scenario={args.scenario} duration={args.duration:g}s out={out} tuner={int(args.tuner)} '
         f'compensation={int(args.compensation)}')
     graph = Graph(logs, env_domain())
@@ -149,6 +171,8 @@ def run(args) -> int:
         try:
             graph.wait_ready(120.0)
             say(f'graph up after {time.monotonic() - t0:.1f} s')
+            if args.live:
+                say_live_urls(args.allow_commands)
         except TimeoutError as exc:
             say(exc, err=True)
             graph.start_pending()

@@ -48,6 +48,7 @@ SET_MODE = Ready('service', '/hcs/controller/set_mode', 'hcs_msgs/srv/SetMode')
 SERVO_DIAG = Ready('diagnostic', 'servo_driver: CAN')
 RECORDER_DIAG = Ready('diagnostic', 'recorder')
 TUNER_DIAG = Ready('diagnostic', 'tuner: GA tuner')
+LIVE_DIAG = Ready('diagnostic', 'foxglove_bridge')
 
 
 @dataclass(frozen=True)
@@ -149,7 +150,7 @@ def hcs_graph(topology: str = 'separate', *, plant: bool = True, tuner: bool = T
               scenario: str = 'paper_case1', setpoint: tuple[float, float] | None = None,
               recording: str | None = None, sim_overrides: bool = True,
               overrides: Mapping[str, Mapping] | None = None,
-              can_rt_priority: int | None = None) -> GraphSpec:
+              can_rt_priority: int | None = None, live: bool = False) -> GraphSpec:
     """The hcs graph in one of its variants.
 
     topology: 'separate' (controller and the three drivers as four processes) or
@@ -161,11 +162,12 @@ def hcs_graph(topology: str = 'separate', *, plant: bool = True, tuner: bool = T
     (a baseline). setpoint: (setpoint_mps, setpoint_ramp_mps2) handed to the
     controller (the scenario's, for the demo). sim_overrides: config/sim_overrides.yaml
     after the controller's YAML. overrides: {node name: {parameter: value}}, over
-    everything else."""
+    everything else. live: the Foxglove bridge and operator page (hcs_live,
+    config/foxglove_bridge.yaml)."""
     _check_choice('topology', topology, TOPOLOGIES)
     for flag, value in (('plant', plant), ('tuner', tuner), ('recorder', recorder),
                         ('operator', operator), ('compensation', compensation),
-                        ('sim_overrides', sim_overrides)):
+                        ('sim_overrides', sim_overrides), ('live', live)):
         if not isinstance(value, bool):
             raise ValueError(f'{flag} must be true or false, got {value!r}')
     if (tuner or operator or plant) and not scenario:
@@ -196,12 +198,16 @@ def hcs_graph(topology: str = 'separate', *, plant: bool = True, tuner: bool = T
     if tuner:
         nodes.append(NodeSpec('tuner', 'hcs_ga_tuner', 'tuner', ('tuner.yaml',),
                               {'scenario': scenario}, ready=(TUNER_DIAG,)))
+    if live:
+        nodes.append(NodeSpec('foxglove_bridge', 'hcs_live', 'foxglove_bridge', ('foxglove_bridge.yaml',),
+                              ready=(LIVE_DIAG,)))
     if operator:
         nodes.append(NodeSpec('mode_client', 'hcs_sim_tools', 'mode_client', ('mode_client.yaml',),
                               args=('--scenario', scenario), after_ready=True, may_exit=True))
     spec = GraphSpec(tuple(nodes), can_rt_priority,
                      {'topology': topology, 'plant': plant, 'tuner': tuner, 'recorder': recorder,
-                      'operator': operator, 'compensation': compensation, 'scenario': scenario})
+                      'operator': operator, 'compensation': compensation, 'scenario': scenario,
+                      'live': live})
     for name, params in (overrides or {}).items():
         if name not in spec.names:
             raise ValueError(f"overrides for node {name!r}, which is not in this graph "
