@@ -14,7 +14,8 @@ def node_list(args) -> int:
     with Session(args.spin_time) as s:
         s.discovered()
         names = [s.full_name(n, ns) for n, ns in s.nodes()]
-    print('\n'.join(sorted(names)) if names else '', end='\n' if names else '')
+    for name in sorted(names):
+        print(name)
     return 0
 
 

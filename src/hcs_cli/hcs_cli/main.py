@@ -19,7 +19,7 @@ import argparse
 import os
 import sys
 
-from hcs_cli.errors import USAGE, CliError
+from hcs_cli.errors import CliError
 
 DEFAULT_SPIN_TIME_S = float(os.environ.get('HCS_SPIN_TIME', '5.0'))
 
