@@ -52,6 +52,13 @@ controller:
     watchdog_periods: 3.0
     mru_timeout_s: 0.0             # 0 = watchdog_periods / loop_rate_hz
     sensor_timeout_s: 0.0
+    # /hcs/servo/status comes at 50 Hz (SERVO_STATUS) and on every change: 10 missing -> lost
+    servo_status_timeout_s: 0.2
+    # the brake release reaches the amplifier and its status comes back within 2 status
+    # periods (40 ms); 0.25 s leaves room for a loaded machine
+    actuator_grace_s: 0.25
+    # the panel sends at 20 Hz: active until 3 periods without an active message
+    estop_release_after_s: 0.15
     rope_length_min_m: 1.0
     rope_length_max_m: 200.0
     rope_speed_max_mps: 3.0

@@ -20,6 +20,8 @@ plant_sim:
     truth_rate_hz: 100.0           # /hcs/sim/truth
     diagnostics_period_s: 1.0
     servo_timeout_s: 0.1           # spool to 0 and brake on after this long without SERVO_CMD
+    estop_rate_hz: 20.0            # E-stop panel: ESTOP frames (its heartbeat; drivers' estop_timeout_s 0.5 s)
+    estop_silent_at_s: -1.0        # test hook: the panel falls silent at this sim time (< 0 = never)
     # optional realistic MRU errors (0 = ideal): heave noise max(noise_m, fraction*|heave|)
     mru_noise_m: 0.0               # e.g. 0.05 (the usual "5 cm or 5 %" spec)
     mru_noise_fraction: 0.0        # e.g. 0.05

@@ -16,4 +16,11 @@ servo_driver:
     # no /hcs/servo/command for 10 control periods at 200 Hz -> spool 0, brake engaged
     watchdog_timeout_s: 0.05
     watchdog_resend_period_s: 0.01  # safe frames at 100 Hz while tripped
+    # the E-stop panel sends ESTOP at 20 Hz (plant_sim estop_rate_hz): 10 frames missing ->
+    # STOP, latched until RESET (before its first frame: STOP, not latched)
+    estop_timeout_s: 0.5
+    # SERVO_STATUS at 50 Hz: 10 frames missing (once seen) -> amp_seen false on
+    # /hcs/servo/status (the controller leaves COMPENSATING)
+    amp_status_timeout_s: 0.2
+    status_period_s: 0.02     # /hcs/servo/status at 50 Hz, and at once on every change
     in_process_commands: false  # single_process only (see config/single_process.yaml)

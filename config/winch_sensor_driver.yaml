@@ -16,3 +16,6 @@ winch_sensor_driver:
     # encoder/pressure missing for more than 10 relvel frames (50 ms at 200 Hz) make the
     # winch sample invalid (counted in frames: a stall of the whole bus is a timeout)
     stale_after_frames: 10
+    # the E-stop panel sends ESTOP at 20 Hz (plant_sim estop_rate_hz): 10 frames missing
+    # -> /hcs/safety/estop active (source panel_silent), every estop_timeout_s while silent
+    estop_timeout_s: 0.5

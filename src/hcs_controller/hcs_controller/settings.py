@@ -115,6 +115,16 @@ SETTINGS: tuple[Field, ...] = (
             0.0, 10.0, scope='node'),
     setting('sensor_timeout_s', 'double', 'winch sensor input timeout; 0 = watchdog_periods / loop_rate_hz [s]',
             0.0, 10.0, scope='node'),
+    setting('servo_status_timeout_s', 'double',
+            'no /hcs/servo/status for this long (once seen) -> the actuator is lost: FAULT '
+            '(ACTUATOR) when compensating [s]', 0.01, 10.0, scope='node'),
+    setting('actuator_grace_s', 'double',
+            'after COMPENSATING begins, the servo driver and amplifier may hold the brake this '
+            'long before it is a FAULT (ACTUATOR) [s]', 0.0, 5.0, scope='node'),
+    setting('estop_release_after_s', 'double',
+            'the E-stop input counts as active until no active EStop message came for this long '
+            '(a released message interleaved with active ones releases nothing) [s]',
+            0.0, 10.0, scope='node'),
     setting('rope_length_min_m', 'double', 'FAULT below this rope length [m]', 0.0, 10000.0, scope='node'),
     setting('rope_length_max_m', 'double', 'FAULT above this rope length [m]', 0.0, 10000.0, scope='node'),
     setting('rope_speed_max_mps', 'double', 'FAULT above this |rope speed| [m/s]', 0.0, 100.0, scope='node'),

@@ -1,30 +1,48 @@
-"""Servo command path and the servo driver's own watchdog (ROS-free).
+"""Servo command path: command authority, latched trips and the servo driver's own
+watchdog (ROS-free).
 
-`ServoCommandCore.command(spool, mode, t_s)` turns a controller command into the
-signals of a SERVO_CMD frame, never an unsafe one:
+`ServoCommandCore.command(spool, mode, t_s, token, sequence, reset_count)` turns one
+controller command into the signals of a SERVO_CMD frame, never an unsafe one:
   - non-finite spool -> 0 (counted `non_finite`), otherwise clamped to [-1, 1]
     (counted `clamped`);
   - unknown mode name -> FAULT with spool 0 (counted `unknown_mode`);
   - the brake is released only in COMPENSATING; in every other mode the spool is
     forced to 0 (counted `forced_zero` when the controller asked for non-zero),
     as CONTRACTS.md states for HOLD/FAULT/STOP and the brake implies otherwise.
-`set_estop(active)`: while an E-stop frame on the bus says active, every command
-becomes spool 0 / STOP / brake engaged (counted `estop_overrides`), whatever the
-controller sends: a second path to a safe output, independent of the controller.
+Command authority: one controller moves the valve. A command carries the controller's
+random 64-bit token and a sequence number (+1 per command). The core takes a token
+only from an ARMED command while its own output is safe (spool 0, brake engaged) and
+no token is in authority (at start, or after a latched trip: a trip voids the
+authority, a restarted controller takes it over in ARMED). While no token is in
+authority, a command that cannot release the brake passes as a safe frame. Refused,
+counted by reason and latched FAULT with spool 0: token 0 (`no_token`), COMPENSATING
+without authority (`no_authority`), another token while one is in authority
+(`second_source`), a gap or a repeat of the sequence number (`sequence`).
+Latched trips: a refused command, the E-stop (`set_estop`), a silent E-stop panel
+(`estop_heartbeat`: no ESTOP frame for `estop_timeout_s` once the panel was heard; before
+its first frame every command is STOP, not latched: nothing was lost yet) and the
+watchdog tripping while the brake was released latch: every frame is spool 0 / brake
+engaged (mode STOP for the E-stop causes, HOLD for the watchdog, FAULT for a refusal;
+counted `latched_overrides` when the command asked for more) until an accepted command
+carries a larger `reset_count` than its token's previous one (its controller accepted
+a RESET), not in COMPENSATING, with the E-stop released and the panel heard.
 `check(t_s)` is the watchdog: when no command arrived for `timeout_s` (also from
 start-up), it trips and yields a spool-0/HOLD/brake-engaged frame every
-`resend_period_s` until a command arrives again. Servo_Cmd_Status is always 0
-(OK): every frame this core yields is a valid, safe command, and an amplifier may
-(the simulated one does) reject command frames with a non-zero status. The trip
-and the alterations are reported on /diagnostics (stats()).
+`resend_period_s` until a command arrives again. Servo_Cmd_Status is always 0 (OK):
+every frame this core yields is a valid, safe command, and an amplifier may (the
+simulated one does) reject command frames with a non-zero status. The trips, the
+latch and every refusal are reported on /diagnostics (stats()).
 """
 from __future__ import annotations
 
+import collections
 import math
 
 from hcs_common.modes import MODE_ENUM, MODES
 
 STATUS_OK = 0  # Servo_Cmd_Status of every frame sent
+REFUSE_REASONS = ('no_token', 'no_authority', 'second_source', 'sequence')
+ESTOP_CAUSES = ('estop', 'estop_silent')
 
 
 def cmd_signals(spool: float, mode: int, brake_release: bool) -> dict:
@@ -33,13 +51,17 @@ def cmd_signals(spool: float, mode: int, brake_release: bool) -> dict:
 
 
 class ServoCommandCore:
-    def __init__(self, timeout_s: float, resend_period_s: float, t0_s: float):
-        if not (timeout_s > 0 and resend_period_s > 0):
-            raise ValueError('servo watchdog: timeout_s and resend_period_s must be > 0')
+    def __init__(self, timeout_s: float, resend_period_s: float, t0_s: float,
+                 estop_timeout_s: float):
+        if not (timeout_s > 0 and resend_period_s > 0 and estop_timeout_s > 0):
+            raise ValueError('servo watchdog: timeout_s, resend_period_s and estop_timeout_s '
+                             'must be > 0')
         self.timeout_s = float(timeout_s)
         self.resend_period_s = float(resend_period_s)
+        self.estop_timeout_s = float(estop_timeout_s)
         self._last_cmd_t = float(t0_s)
         self._last_resend_t = -math.inf
+        self._last_estop_t = float(t0_s)
         self.tripped = False
         self.commands = 0
         self.non_finite = 0
@@ -50,19 +72,106 @@ class ServoCommandCore:
         self.watchdog_frames = 0
         self.last_spool = 0.0
         self.last_mode = 'IDLE'
+        self.last_release = False
         self.estop_active = False
+        self.estop_silent = False
+        self.estop_heard = False
         self.estop_overrides = 0
+        # authority
+        self.token: int | None = None
+        self.sequence = 0
+        self.reset_count = 0
+        self.authority_changes = 0
+        self.refused = collections.Counter()
+        self._resets_seen: dict[int, int] = {}   # token -> its last reset_count
+        self.last_refusal = ''
+        # latch
+        self.latched = ''            # first cause of the latched trip; '' = none
+        self.latches = 0
+        self.latched_overrides = 0
+        self.resets = 0
 
-    def set_estop(self, active: bool) -> tuple[dict, int] | None:
-        """E-stop state from the bus; on activation, the STOP frame to send now."""
+    # -- latch ---------------------------------------------------------------
+    def _latch(self, cause: str) -> None:
+        if not self.latched or (cause in ESTOP_CAUSES and self.latched not in ESTOP_CAUSES):
+            # an E-stop cause wins: the frames say STOP
+            if not self.latched:
+                self.latches += 1
+            self.latched = cause
+
+    def _safe_mode(self) -> int:
+        if self.latched in ESTOP_CAUSES:
+            return MODE_ENUM['STOP']
+        return MODE_ENUM['HOLD'] if self.latched == 'watchdog' else MODE_ENUM['FAULT']
+
+    def _safe(self, mode: int) -> tuple[dict, int]:
+        self.last_spool, self.last_mode, self.last_release = 0.0, MODES[mode], False
+        return cmd_signals(0.0, mode, False), STATUS_OK
+
+    @property
+    def refused_total(self) -> int:
+        return int(sum(self.refused.values()))
+
+    # -- E-stop ----------------------------------------------------------------
+    def set_estop(self, active: bool, t_s: float) -> tuple[dict, int] | None:
+        """An ESTOP frame from the bus (the panel's heartbeat); on activation, the STOP
+        frame to send now. Active latches: a release does not clear it (RESET does)."""
+        self._last_estop_t = float(t_s)
+        self.estop_silent = False
+        self.estop_heard = True
         was, self.estop_active = self.estop_active, bool(active)
-        if self.estop_active and not was:
-            self.last_spool = 0.0
-            self.last_mode = 'STOP'
-            return cmd_signals(0.0, MODE_ENUM['STOP'], False), STATUS_OK
+        if self.estop_active:
+            self._latch('estop')
+            if not was:
+                return self._safe(MODE_ENUM['STOP'])
         return None
 
-    def command(self, spool, mode: str, t_s: float) -> tuple[dict, int]:
+    def estop_heartbeat(self, t_s: float) -> tuple[dict, int] | None:
+        """The panel went silent for estop_timeout_s: STOP, latched (a frame to send now)."""
+        if (not self.estop_heard or self.estop_silent
+                or t_s - self._last_estop_t <= self.estop_timeout_s):
+            return None
+        self.estop_silent = True
+        self._latch('estop_silent')
+        return self._safe(MODE_ENUM['STOP'])
+
+    # -- commands ----------------------------------------------------------------
+    def _authorise(self, token: int, sequence: int, mode: int) -> str:
+        """'' when the command may pass (from the token in authority, taking it when
+        allowed, or a safe command while no token is in authority), else the refusal."""
+        if token == 0:
+            return 'no_token'
+        if self.token is None:
+            if mode == MODE_ENUM['ARMED'] and not self.last_release:
+                self.token, self.sequence = token, sequence
+                self.authority_changes += 1
+                return ''
+            # nothing in authority: a command that cannot release the brake passes (as a
+            # safe frame), one that would is refused
+            return 'no_authority' if mode == MODE_ENUM['COMPENSATING'] else ''
+        if token != self.token:
+            return 'second_source'
+        if sequence != self.sequence + 1:
+            return 'sequence'
+        self.sequence = sequence
+        return ''
+
+    def _reset(self, token: int, reset_count: int, mode: int) -> None:
+        """A token's reset_count went up (its controller accepted a RESET): the latch
+        clears, unless in COMPENSATING or while the E-stop cause is present."""
+        last = self._resets_seen.pop(token, None)
+        self._resets_seen[token] = reset_count
+        while len(self._resets_seen) > 8:            # the tokens seen last
+            self._resets_seen.pop(next(iter(self._resets_seen)))
+        if last is None or reset_count <= last:
+            return
+        if (self.latched and mode != MODE_ENUM['COMPENSATING'] and not self.estop_active
+                and not self.estop_silent):
+            self.latched = ''
+            self.resets += 1
+
+    def command(self, spool, mode: str, t_s: float, token: int = 0, sequence: int = 0,
+                reset_count: int = 0) -> tuple[dict, int]:
         """(SERVO_CMD signals, status nibble) for one controller command."""
         self.commands += 1
         try:
@@ -79,46 +188,78 @@ class ServoCommandCore:
         if m is None:
             self.unknown_mode += 1
             m = MODE_ENUM['FAULT']
-        if self.estop_active:
+        token, sequence = int(token), int(sequence)
+        why = self._authorise(token, sequence, m)
+        if why:
+            # refused, counted, latched; the authority is void until a controller takes
+            # it again in ARMED; the watchdog is fed by accepted commands only
+            self.refused[why] += 1
+            self.last_refusal = f'{why} (token {token:#x}, sequence {sequence}, {mode})'
+            self._latch(why)
+            self.token = None
+            return self._safe(self._safe_mode())
+        self._last_cmd_t = float(t_s)
+        self.tripped = False
+        self._reset(token, int(reset_count), m)
+        if self.estop_active or not self.estop_heard:
             if u != 0.0 or m != MODE_ENUM['STOP']:
                 self.estop_overrides += 1
-            u, m = 0.0, MODE_ENUM['STOP']
-        release = m == MODE_ENUM['COMPENSATING']
+            if self.estop_active:
+                self._latch('estop')
+            else:
+                return self._safe(MODE_ENUM['STOP'])   # panel not heard yet
+        if self.latched:
+            safe = self._safe_mode()
+            if u != 0.0 or m != safe:
+                self.latched_overrides += 1
+            return self._safe(safe)
+        release = m == MODE_ENUM['COMPENSATING'] and self.token is not None
         if not release and u != 0.0:
             self.forced_zero += 1
             u = 0.0
-        self._last_cmd_t = float(t_s)
-        self.tripped = False
-        self.last_spool = u
-        self.last_mode = MODES[m]
+        self.last_spool, self.last_mode, self.last_release = u, MODES[m], release
         return cmd_signals(u, m, release), STATUS_OK
 
     def check(self, t_s: float) -> tuple[dict, int] | None:
-        """Watchdog tick: a safe frame to send now, or None."""
+        """Watchdog tick: a safe frame to send now, or None. A trip while the brake was
+        released latches (the loop that stalled must not go straight out again)."""
         if t_s - self._last_cmd_t < self.timeout_s:
             return None
         if not self.tripped:
             self.tripped = True
             self.watchdog_trips += 1
             self._last_resend_t = -math.inf
+            if self.last_release:
+                self._latch('watchdog')
+                self.token = None
         if t_s - self._last_resend_t < self.resend_period_s:
             return None
         self._last_resend_t = t_s
         self.watchdog_frames += 1
-        self.last_spool = 0.0
-        self.last_mode = 'HOLD'
-        return cmd_signals(0.0, MODE_ENUM['HOLD'], False), STATUS_OK
+        mode = self._safe_mode() if self.latched else MODE_ENUM['HOLD']
+        return self._safe(mode)
 
     def next_deadline(self, t_s: float) -> float:
-        """Seconds until check() may have something to do."""
+        """Seconds until check() or estop_heartbeat() may have something to do."""
         if not self.tripped:
-            return max(0.0, self._last_cmd_t + self.timeout_s - t_s)
-        return max(0.0, self._last_resend_t + self.resend_period_s - t_s)
+            wd = self._last_cmd_t + self.timeout_s - t_s
+        else:
+            wd = self._last_resend_t + self.resend_period_s - t_s
+        hb = math.inf if self.estop_silent or not self.estop_heard else self._last_estop_t + self.estop_timeout_s - t_s
+        return max(0.0, min(wd, hb))
 
     def stats(self) -> dict:
-        return {'commands': self.commands, 'non_finite_commands': self.non_finite,
-                'clamped_commands': self.clamped, 'unknown_mode_commands': self.unknown_mode,
-                'forced_zero_commands': self.forced_zero, 'estop_active': self.estop_active,
-                'estop_overrides': self.estop_overrides, 'watchdog_tripped': self.tripped,
-                'watchdog_trips': self.watchdog_trips, 'watchdog_frames': self.watchdog_frames,
-                'last_spool': self.last_spool, 'last_mode': self.last_mode}
+        st = {'commands': self.commands, 'non_finite_commands': self.non_finite,
+              'clamped_commands': self.clamped, 'unknown_mode_commands': self.unknown_mode,
+              'forced_zero_commands': self.forced_zero, 'estop_active': self.estop_active,
+              'estop_silent': self.estop_silent, 'estop_heard': self.estop_heard,
+              'estop_overrides': self.estop_overrides, 'watchdog_tripped': self.tripped,
+              'watchdog_trips': self.watchdog_trips, 'watchdog_frames': self.watchdog_frames,
+              'last_spool': self.last_spool, 'last_mode': self.last_mode,
+              'latched': self.latched or 'none', 'latches': self.latches,
+              'latched_overrides': self.latched_overrides, 'resets': self.resets,
+              'authority_bound': self.token is not None,
+              'authority_changes': self.authority_changes,
+              'commands_refused': self.refused_total, 'last_refusal': self.last_refusal}
+        st.update({f'refused_{r}': self.refused[r] for r in REFUSE_REASONS})
+        return st

@@ -6,7 +6,9 @@ accepted frame yields a sample with the latest WINCH_ENCODER and WINCH_PRESSURE
 only when neither part is stale (missing for more than `stale_after` relvel
 frames; counted in frames for the reason given in mru.py) and all status nibbles
 are 0. `status` is the OR of the three status nibbles (0 = OK), as for the MRU.
-ESTOP frames -> (active, source).
+ESTOP frames -> (active, source). `EStopHeartbeat`: the panel sends ESTOP at a fixed
+rate (>= 10 Hz); once heard, no frame for `timeout_s` is a silent panel, which the
+driver reports as an active E-stop (source `panel_silent`).
 DECK_RANGE (the boom-tip range sensor, optional): its latest range and rate ride
 along in every sample with their own `deck_range_valid` (received, not stale, status
 0); a missing or faulty range sensor never invalidates the winch sample (the
@@ -134,3 +136,38 @@ class WinchAssembler:
                 'stale_samples': self.stale_samples, 'status_samples': self.status_samples,
                 'deck_range_valid_samples': self.range_valid_samples,
                 'estop_frames': self.estops}
+
+
+class EStopHeartbeat:
+    """The E-stop panel's heartbeat: silent once no ESTOP frame arrived for timeout_s
+    after the first one (before it nothing was lost: the servo driver holds STOP)."""
+
+    def __init__(self, timeout_s: float):
+        if not timeout_s > 0:
+            raise ValueError('estop_timeout_s must be > 0')
+        self.timeout_s = float(timeout_s)
+        self.last_s: float | None = None
+        self.silences = 0
+        self._silent = False
+        self._next_report_s = 0.0
+
+    def frame(self, t_s: float) -> None:
+        self.last_s = float(t_s)
+        self._silent = False
+
+    def silent(self, t_s: float) -> bool:
+        return self.last_s is not None and t_s - self.last_s > self.timeout_s
+
+    def due(self, t_s: float) -> bool:
+        """True when a panel_silent E-stop is to be published now: at the onset of a
+        silence (counted) and every timeout_s while it lasts."""
+        if not self.silent(t_s):
+            return False
+        if not self._silent:
+            self._silent = True
+            self.silences += 1
+            self._next_report_s = t_s
+        if t_s >= self._next_report_s:
+            self._next_report_s = t_s + self.timeout_s
+            return True
+        return False

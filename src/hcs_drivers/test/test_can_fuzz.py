@@ -101,7 +101,10 @@ def test_random_frames_all_counted(driver):
 
 def test_servo_core_never_unsafe_on_random_commands():
     rng = random.Random(7)
-    core = servo.ServoCommandCore(timeout_s=0.05, resend_period_s=0.01, t0_s=0.0)
+    core = servo.ServoCommandCore(timeout_s=0.05, resend_period_s=0.01, t0_s=0.0,
+                                  estop_timeout_s=0.5)
+    tokens = [0, 1, 0xFEED, 2**64 - 1]
+    seq = {t: 0 for t in tokens}
     codec = CanCodec()
     specials = [math.nan, math.inf, -math.inf, 1e308, -1e308, 1.0000001, -1.5, 0.0, 'x', None]
     modes = list(servo.MODES) + ['', 'compensating', 'RESET', 'x' * 100]
@@ -112,7 +115,17 @@ def test_servo_core_never_unsafe_on_random_commands():
             u = rng.choice(specials)
         else:
             u = rng.uniform(-3, 3)
-        out = core.command(u, rng.choice(modes), t) if rng.random() < 0.7 else core.check(t)
+        r = rng.random()
+        if r < 0.6:
+            tok = rng.choice(tokens)
+            seq[tok] += rng.choice([1, 1, 1, 1, 0, 2])
+            out = core.command(u, rng.choice(modes), t, tok, seq[tok], rng.randrange(3))
+        elif r < 0.65:
+            out = core.set_estop(rng.random() < 0.3, t)
+        elif r < 0.7:
+            out = core.estop_heartbeat(t)
+        else:
+            out = core.check(t)
         if out is None:
             continue
         sig, status = out

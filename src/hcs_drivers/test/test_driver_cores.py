@@ -101,8 +101,8 @@ def test_receiver_counts_every_reason_and_ignores_other_nodes_frames():
     (0.5, 'bogus', (0.0, 'FAULT', 0, STATUS_OK)),
 ])
 def test_servo_command_sanitised(spool, mode, expect):
-    core = ServoCommandCore(0.05, 0.01, 0.0)
-    sig, status = core.command(spool, mode, 0.0)
+    core, cmd = armed_core()
+    sig, status = cmd(spool, mode, 0.0)
     exp_spool, exp_mode, exp_brake, exp_status = expect
     assert sig['Servo_SpoolCommand'] == exp_spool
     assert sig['Servo_Mode'] == MODE_ENUM[exp_mode]
@@ -110,23 +110,99 @@ def test_servo_command_sanitised(spool, mode, expect):
     assert status == exp_status
 
 
-def test_servo_watchdog_trips_resends_and_recovers():
-    core = ServoCommandCore(timeout_s=0.05, resend_period_s=0.01, t0_s=0.0)
-    core.command(0.4, 'COMPENSATING', 0.0)
+TOKEN = 0x5EC0_0001_CAFE_F00D
+
+
+def armed_core(t0_s=0.0, token=TOKEN):
+    """A core that heard the panel and took `token` in ARMED; cmd(spool, mode, t,
+    reset_count=0) sends the token's next command."""
+    core = ServoCommandCore(timeout_s=0.05, resend_period_s=0.01, t0_s=t0_s, estop_timeout_s=0.5)
+    core.set_estop(False, t0_s)
+    seq = iter(range(1, 10**6))
+
+    def cmd(spool, mode, t_s, reset_count=0):
+        return core.command(spool, mode, t_s, token, next(seq), reset_count)
+    cmd(0.0, 'ARMED', t0_s)
+    assert core.token == token and not core.latched
+    return core, cmd
+
+
+def test_servo_watchdog_trips_resends_and_latches_when_the_brake_was_released():
+    core, cmd = armed_core()
+    cmd(0.4, 'COMPENSATING', 0.0)
     assert core.check(0.049) is None and not core.tripped
     assert core.next_deadline(0.03) == pytest.approx(0.02)
     sig, status = core.check(0.05)
-    assert core.tripped and status == STATUS_OK
+    assert core.tripped and status == STATUS_OK and core.latched == 'watchdog'
     assert sig == {'Servo_SpoolCommand': 0.0, 'Servo_Mode': MODE_ENUM['HOLD'], 'Servo_BrakeRelease': 0}
     assert core.check(0.055) is None            # resend period not over
     assert core.check(0.061) is not None
-    core.command(0.2, 'COMPENSATING', 0.07)
-    assert not core.tripped and core.check(0.08) is None
+    # the stalled controller comes back: its commands do not release the brake
+    sig, _ = cmd(0.2, 'COMPENSATING', 0.07)
+    assert sig['Servo_BrakeRelease'] == 0 and sig['Servo_SpoolCommand'] == 0.0
+    assert core.refused['no_authority'] == 1 and core.token is None    # the trip voided it
     assert core.watchdog_trips == 1 and core.watchdog_frames == 2
+    # RESET (its reset_count goes up), ARMED again (takes the authority), COMPENSATING
+    cmd(0.0, 'FAULT', 0.08)
+    cmd(0.0, 'IDLE', 0.09, reset_count=1)
+    assert not core.latched and core.resets == 1
+    cmd(0.0, 'ARMED', 0.10, reset_count=1)
+    sig, _ = cmd(0.2, 'COMPENSATING', 0.11, reset_count=1)
+    assert sig['Servo_BrakeRelease'] == 1 and sig['Servo_SpoolCommand'] == 0.2
+
+
+def test_servo_watchdog_in_armed_does_not_latch():
+    core, cmd = armed_core()
+    sig, _ = core.check(0.06)
+    assert sig['Servo_Mode'] == MODE_ENUM['HOLD'] and not core.latched
+    sig, _ = cmd(0.0, 'ARMED', 0.07)
+    sig, _ = cmd(0.3, 'COMPENSATING', 0.08)
+    assert sig['Servo_BrakeRelease'] == 1
+
+
+def test_second_source_stranger_and_sequence_are_refused_and_latched():
+    for token, seq, mode, why in ((TOKEN + 1, 2, 'COMPENSATING', 'second_source'),
+                                  (TOKEN + 1, 2, 'ARMED', 'second_source'),
+                                  (0, 0, 'COMPENSATING', 'no_token'),
+                                  (TOKEN, 5, 'COMPENSATING', 'sequence'),     # a gap
+                                  (TOKEN, 1, 'COMPENSATING', 'sequence')):    # a repeat
+        core, cmd = armed_core()
+        assert cmd(0.5, 'COMPENSATING', 0.0)[0]['Servo_BrakeRelease'] == 1
+        sig, _ = core.command(0.9, mode, 0.001, token, seq, 0)
+        assert sig == {'Servo_SpoolCommand': 0.0, 'Servo_Mode': MODE_ENUM['FAULT'],
+                       'Servo_BrakeRelease': 0}, why
+        assert core.refused[why] == 1 and core.latched == why and core.token is None
+        # the controller's own next command does not release it either
+        assert cmd(0.5, 'COMPENSATING', 0.002)[0]['Servo_BrakeRelease'] == 0
+        assert core.stats()['commands_refused'] >= 1
+
+
+def test_a_new_token_only_in_armed_never_in_compensating():
+    core = ServoCommandCore(0.05, 0.01, 0.0, 0.5)
+    core.set_estop(False, 0.0)
+    sig, _ = core.command(0.5, 'IDLE', 0.0, TOKEN, 1, 0)     # passes as a safe frame
+    assert sig['Servo_Mode'] == MODE_ENUM['IDLE'] and core.token is None and not core.latched
+    sig, _ = core.command(0.5, 'COMPENSATING', 0.001, TOKEN, 2, 0)
+    assert sig['Servo_BrakeRelease'] == 0 and core.latched == 'no_authority'
+
+
+def test_reset_does_not_clear_while_the_estop_is_active_or_in_compensating():
+    core, cmd = armed_core()
+    core.set_estop(True, 0.01)
+    core.set_estop(False, 0.02)                    # released: still latched
+    assert core.latched == 'estop'
+    assert cmd(0.5, 'COMPENSATING', 0.03, reset_count=1)[0]['Servo_Mode'] == MODE_ENUM['STOP']
+    assert core.latched == 'estop'                 # a reset in COMPENSATING clears nothing
+    core.set_estop(True, 0.04)
+    cmd(0.0, 'STOP', 0.05, reset_count=2)
+    assert core.latched == 'estop'                 # cause present
+    core.set_estop(False, 0.06)
+    cmd(0.0, 'IDLE', 0.07, reset_count=3)
+    assert not core.latched
 
 
 def test_servo_watchdog_trips_from_startup_without_commands():
-    core = ServoCommandCore(timeout_s=0.05, resend_period_s=0.01, t0_s=10.0)
+    core = ServoCommandCore(timeout_s=0.05, resend_period_s=0.01, t0_s=10.0, estop_timeout_s=0.5)
     assert core.check(10.01) is None
     assert core.check(10.06)[0]['Servo_SpoolCommand'] == 0.0
 
@@ -141,17 +217,36 @@ def test_active_estop_is_honoured_with_a_frozen_counter():
     assert rx.rejected['counter'] == 2 and rx.repeats_accepted == 1
 
 
-def test_servo_core_overrides_commands_while_estop_active():
-    core = ServoCommandCore(0.05, 0.01, 0.0)
-    sig, _ = core.set_estop(True)
+def test_servo_core_overrides_commands_while_estop_active_and_latches():
+    core, cmd = armed_core()
+    sig, _ = core.set_estop(True, 0.0)
     assert sig == {'Servo_SpoolCommand': 0.0, 'Servo_Mode': MODE_ENUM['STOP'], 'Servo_BrakeRelease': 0}
-    assert core.set_estop(True) is None            # only on activation
-    sig, _ = core.command(0.8, 'COMPENSATING', 0.01)
+    assert core.set_estop(True, 0.005) is None     # only on activation
+    sig, _ = cmd(0.8, 'COMPENSATING', 0.01)
     assert sig['Servo_SpoolCommand'] == 0.0 and sig['Servo_Mode'] == MODE_ENUM['STOP']
     assert sig['Servo_BrakeRelease'] == 0 and core.estop_overrides == 1
-    core.set_estop(False)
-    sig, _ = core.command(0.8, 'COMPENSATING', 0.02)
-    assert sig['Servo_SpoolCommand'] == 0.8
+    core.set_estop(False, 0.015)
+    sig, _ = cmd(0.8, 'COMPENSATING', 0.02)
+    assert sig['Servo_SpoolCommand'] == 0.0 and core.latched == 'estop'   # until RESET
+    cmd(0.0, 'IDLE', 0.03, reset_count=1)
+    cmd(0.0, 'ARMED', 0.04, reset_count=1)
+    assert cmd(0.8, 'COMPENSATING', 0.05, reset_count=1)[0]['Servo_SpoolCommand'] == 0.8
+
+
+def test_silent_estop_panel_is_stop_latched_and_unheard_panel_is_stop():
+    core = ServoCommandCore(0.05, 0.01, 0.0, estop_timeout_s=0.5)
+    sig, _ = core.command(0.0, 'ARMED', 0.0, TOKEN, 1, 0)
+    assert sig['Servo_Mode'] == MODE_ENUM['STOP'] and not core.latched   # panel never heard
+    assert core.estop_heartbeat(10.0) is None
+    core.set_estop(False, 1.0)
+    core.command(0.0, 'ARMED', 1.0, TOKEN, 2, 0)
+    assert core.command(0.4, 'COMPENSATING', 1.01, TOKEN, 3, 0)[0]['Servo_BrakeRelease'] == 1
+    assert core.next_deadline(1.2) == pytest.approx(0.0)   # the command watchdog is due
+    assert core.estop_heartbeat(1.5) is None
+    sig, _ = core.estop_heartbeat(1.51)
+    assert sig['Servo_Mode'] == MODE_ENUM['STOP'] and core.latched == 'estop_silent'
+    core.set_estop(False, 1.6)                     # the panel is back: still latched
+    assert core.latched == 'estop_silent' 
 
 
 def test_winch_sample_carries_the_deck_range_with_its_own_validity():
@@ -176,3 +271,14 @@ def test_winch_sample_carries_the_deck_range_with_its_own_validity():
         asm.feed(rx.process(frame('WINCH_PRESSURE', {'Press_Supply': 2.1e7}, counter=k)), 0.02)
         s = asm.feed(rx.process(frame('WINCH_RELVEL', {}, counter=k)), 0.02)
     assert s.valid and not s.deck_range_valid
+
+
+def test_estop_heartbeat_silence_after_the_first_frame():
+    from hcs_drivers.winch_frames import EStopHeartbeat
+    hb = EStopHeartbeat(0.5)
+    assert not hb.due(10.0)                        # never heard: nothing lost yet
+    hb.frame(10.0)
+    assert not hb.due(10.5) and hb.due(10.51) and hb.silences == 1
+    assert not hb.due(10.6) and hb.due(11.02)      # every timeout while silent
+    hb.frame(11.1)
+    assert not hb.silent(11.2) and hb.due(11.7) and hb.silences == 2

@@ -86,7 +86,8 @@ def test_winch_driver_publishes_and_counts(ros):
     ctx, add, start = ros
     ch = f'nodes-{uuid.uuid4().hex}'
     drv = add(WinchSensorDriver(context=ctx,
-                                parameter_overrides=bus_params(ch, stale_after_frames=10)))
+                                parameter_overrides=bus_params(ch, stale_after_frames=10,
+                                                               estop_timeout_s=0.5)))
     probe = add(rclpy.create_node('probe', context=ctx))
     got, diags = [], []
     probe.create_subscription(WinchState, '/hcs/winch/state', got.append, 10)
@@ -130,20 +131,37 @@ def servo_and_amp(ros):
     ctx, add, start = ros
     ch = f'nodes-{uuid.uuid4().hex}'
     drv = add(ServoDriver(context=ctx, parameter_overrides=bus_params(
-        ch, watchdog_timeout_s=5.0, watchdog_resend_period_s=0.01, in_process_commands=False)))
+        ch, watchdog_timeout_s=5.0, watchdog_resend_period_s=0.01, in_process_commands=False,
+        estop_timeout_s=5.0, amp_status_timeout_s=0.2, status_period_s=0.02)))
     start()
     amp = can.Bus(interface='virtual', channel=ch)
     try:
+        # the E-stop panel heard once (else every frame is STOP), then the stand-in
+        # controller takes the authority in ARMED
+        amp.send(CODEC.make_message('ESTOP', {'EStop_Active': 0}))
+        assert wait(lambda: drv.core.estop_heard)
+        command(drv, 0.0, 'ARMED')
+        while amp.recv(0.2) is not None:
+            pass
         yield drv, amp
     finally:
         amp.shutdown()
+
+
+_SEQ = iter(range(1, 10**9))
+
+
+def command(drv, spool, mode, **fields):
+    """A command as the controller sends it (one token, the next sequence number)."""
+    drv.on_command(ServoCommand(spool_command=spool, mode=mode, authority_token=0xC0FFEE,
+                                sequence=next(_SEQ), **fields))
 
 
 def test_servo_driver_sends_sanitised_frames(servo_and_amp):
     drv, amp = servo_and_amp
     for spool, mode, expect in ((0.25, 'COMPENSATING', 0.25), (math.nan, 'COMPENSATING', 0.0),
                                 (7.0, 'COMPENSATING', 1.0), (0.5, 'STOP', 0.0)):
-        drv.on_command(ServoCommand(spool_command=spool, mode=mode))
+        command(drv, spool, mode)
         msg = amp.recv(2.0)
         assert msg is not None
         d = CODEC.decode_message(msg)
@@ -160,8 +178,7 @@ def test_servo_driver_reports_input_to_output_latency(servo_and_amp):
     # two commands computed from measurements received 3 ms and 5 ms ago, one timer
     # step (stamp 0: not counted) and one stamped in the future (a bad clock: rejected)
     for stamp in (now_ns - 3_000_000, now_ns - 5_000_000, 0, now_ns + 10**9):
-        drv.on_command(ServoCommand(spool_command=0.1, mode='COMPENSATING',
-                                    measurement_stamp_ns=stamp))
+        command(drv, 0.1, 'COMPENSATING', measurement_stamp_ns=stamp)
         assert amp.recv(2.0) is not None
     st = drv.extra_diagnostics()[2]
     assert st['input_to_output_n'] == 2 and st['input_to_output_rejected'] == 1

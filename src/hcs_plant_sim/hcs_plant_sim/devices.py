@@ -1,4 +1,5 @@
-"""Emulated CAN devices of the plant (no rclpy): MRU, winch sensors, servo amplifier.
+"""Emulated CAN devices of the plant (no rclpy): MRU, winch sensors, servo amplifier,
+E-stop panel.
 
 Every frame is encoded / decoded only through `hcs_can.codec.CanCodec` with
 config/hcs.dbc (alive counter, CRC-8, DLC and range checks live there).
@@ -19,7 +20,14 @@ and the simulation time; each sends its frames at its own rate:
   valid command stays); a decoded value beyond +/-1 within the codec's half-LSB
   tolerance is clamped and counted (`clamped`); HOLD / FAULT / STOP => spool 0 and brake
   engaged; without a valid command for `timeout_s` the spool goes to 0 and the brake
-  engages (watchdog). Sends SERVO_STATUS at `status_rate_hz`.
+  engages (watchdog). Latched faults: the command timeout while the brake was released,
+  and a SERVO_CMD alive counter that jumps or repeats (two senders interleave, or a
+  sender restarted), hold spool 0 and brake engaged until a valid IDLE command frame
+  (IDLE is the controller's state after RESET); ServoSt_FaultLatched reports it. Sends
+  SERVO_STATUS at `status_rate_hz`.
+- `EStopPanel`: the ESTOP frame at `rate_hz` with its alive counter (the heartbeat the
+  drivers watch), `active` when pressed; silent from sim time `silent_at_s` (>= 0; a
+  test hook: the panel's cable cut) or while `silent` is set.
 """
 from __future__ import annotations
 
@@ -184,6 +192,13 @@ class ServoAmplifier(_Periodic):
         self.rejected = collections.Counter()
         self.watchdog_tripped = False
         self._clamped_flag = False
+        self.fault_latched = ''          # cause; '' = none
+        self.latches = collections.Counter()
+
+    def _latch(self, cause: str) -> None:
+        if not self.fault_latched:
+            self.fault_latched = cause
+            self.latches[cause] += 1
 
     @property
     def rejected_total(self) -> int:
@@ -199,8 +214,12 @@ class ServoAmplifier(_Periodic):
             return False
         if dec.name != 'SERVO_CMD':
             return False                  # other devices' frames on the shared bus
-        if self._counter_monitor.check(dec.frame_id, dec.counter) == 'repeat':
-            self.rejected['counter'] += 1
+        seq = self._counter_monitor.check(dec.frame_id, dec.counter)
+        if seq != 'ok':
+            # one sender counts +1 per frame: a repeat or a jump is a second sender (or
+            # a restarted one): refused and latched
+            self.rejected['counter' if seq == 'repeat' else 'counter_jump'] += 1
+            self._latch('counter')
             return False
         if dec.status != 0:
             self.rejected['status'] += 1
@@ -217,6 +236,8 @@ class ServoAmplifier(_Periodic):
         else:
             self._clamped_flag = False
         self.mode = MODES[mode_i] if 0 <= mode_i < len(MODES) else 'FAULT'
+        if self.fault_latched and self.mode == 'IDLE':
+            self.fault_latched = ''       # the controller's RESET reached the amplifier
         self.command = v
         self.brake_release = bool(round(dec.signals['Servo_BrakeRelease']))
         self.last_valid_s = t_s
@@ -226,7 +247,9 @@ class ServoAmplifier(_Periodic):
     def outputs(self, t_s: float):
         """(spool command for the plant, brake engaged) at t_s (watchdog applied)."""
         self.watchdog_tripped = self.last_valid_s is None or t_s - self.last_valid_s > self.timeout_s
-        if self.watchdog_tripped or self.mode in SAFE_MODE_NAMES:
+        if self.watchdog_tripped and self.brake_release and self.mode not in SAFE_MODE_NAMES:
+            self._latch('timeout')        # it was driving the valve when the commands stopped
+        if self.watchdog_tripped or self.fault_latched or self.mode in SAFE_MODE_NAMES:
             return 0.0, True
         return self.command, not self.brake_release
 
@@ -237,6 +260,7 @@ class ServoAmplifier(_Periodic):
                'ServoSt_WatchdogTripped': float(self.watchdog_tripped),
                'ServoSt_CommandClamped': float(self._clamped_flag),
                'ServoSt_BrakeEngaged': float(brake_engaged),
+               'ServoSt_FaultLatched': float(bool(self.fault_latched)),
                'ServoSt_RejectedFrames': float(min(self.rejected_total, 65535))}
         return [self.codec.make_message('SERVO_STATUS', sig, counter=self._status_counter.next(),
                                         status=0, timestamp=t_s)]
@@ -244,4 +268,33 @@ class ServoAmplifier(_Periodic):
     def counters(self) -> dict:
         return {'accepted': self.accepted, 'clamped': self.clamped,
                 'rejected': self.rejected_total, **{f'rejected_{k}': v for k, v in self.rejected.items()},
-                'watchdog_tripped': self.watchdog_tripped}
+                'watchdog_tripped': self.watchdog_tripped,
+                'fault_latched': self.fault_latched or 'none',
+                **{f'latched_{k}': v for k, v in self.latches.items()}}
+
+
+class EStopPanel(_Periodic):
+    """The E-stop panel: ESTOP at rate_hz (>= 10 Hz), its alive counter the heartbeat."""
+
+    def __init__(self, codec, rate_hz: float = 20.0, silent_at_s: float = -1.0):
+        if not 10.0 <= rate_hz <= 1000.0:
+            raise ValueError(f'E-stop panel rate_hz must be within 10-1000 Hz, got {rate_hz}')
+        super().__init__(rate_hz)
+        self.codec = codec
+        self.silent_at_s = float(silent_at_s)
+        self.silent = False
+        self.active = False
+        self._counter = AliveCounter()
+
+    def is_silent(self, t_s: float) -> bool:
+        return self.silent or 0.0 <= self.silent_at_s <= t_s
+
+    def peek(self, t_s: float) -> bool:
+        return not self.is_silent(t_s) and super().peek(t_s)
+
+    def frames(self, t_s: float) -> list:
+        if self.is_silent(t_s) or not self.due(t_s):
+            return []
+        return [self.codec.make_message('ESTOP', {'EStop_Active': float(self.active),
+                                                  'EStop_Source': 1.0},
+                                        counter=self._counter.next(), timestamp=t_s)]

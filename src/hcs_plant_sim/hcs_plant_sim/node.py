@@ -30,7 +30,7 @@ from hcs_common.ros_helpers import (EXECUTOR, ERROR, OK, WARN, DiagnosticsPublis
                                     run_nodes)
 from hcs_msgs.msg import PlantTruth
 
-from hcs_plant_sim.devices import DeckRangeSensor, Mru, ServoAmplifier, WinchSensors
+from hcs_plant_sim.devices import DeckRangeSensor, EStopPanel, Mru, ServoAmplifier, WinchSensors
 from hcs_plant_sim.params import load_plant_params
 from hcs_plant_sim.plant import TRUTH_KEYS, BatchPlant
 from hcs_plant_sim.scenario import load_scenario
@@ -54,6 +54,10 @@ PARAMS = [
     param('truth_rate_hz', 'double', '/hcs/sim/truth rate', min=1.0, max=1000.0),
     param('diagnostics_period_s', 'double', '/diagnostics period', min=0.05, max=60.0),
     param('servo_timeout_s', 'double', 'servo amplifier command timeout', min=0.001, max=10.0),
+    param('estop_rate_hz', 'double', 'E-stop panel ESTOP frame rate (its heartbeat)', min=10.0,
+          max=1000.0),
+    param('estop_silent_at_s', 'double',
+          'test hook: the E-stop panel falls silent at this sim time (< 0 = never)', min=-1.0),
     param('mru_noise_m', 'double', 'MRU heave noise floor (std)', min=0.0, max=10.0),
     param('mru_noise_fraction', 'double', 'MRU heave noise, fraction of |heave|', min=0.0, max=1.0),
     param('mru_latency_s', 'double', 'MRU latency', min=0.0, max=1.0),
@@ -96,6 +100,7 @@ class PlantSimNode(Node):
         self.deck_range = DeckRangeSensor(self.codec, p['deck_range_rate_hz'], p['deck_range_noise_mps'],
                                           seed=p['seed'] + 303)
         self.servo = ServoAmplifier(self.codec, p['servo_timeout_s'], p['servo_status_rate_hz'])
+        self.panel = EStopPanel(self.codec, p['estop_rate_hz'], p['estop_silent_at_s'])
         filters = self.codec.acceptance_filters(('SERVO_CMD',)) if p['can_acceptance_filter'] else None
         # the frames of one sensor instant go out in one write on the simulation's relay
         self.bus = SupervisedBus(p['can_interface'], p['can_channel'], p['can_bitrate'],
@@ -166,7 +171,7 @@ class PlantSimNode(Node):
     def _emit(self, t):
         due_truth = t + 1e-9 >= self._next_truth
         if not (due_truth or self.mru.peek(t) or self.winch.peek(t) or self.servo.peek(t)
-                or self.deck_range.peek(t)):
+                or self.deck_range.peek(t) or self.panel.peek(t)):
             return
         sens = self.plant.sensors()
         s = {k: float(v[0]) for k, v in sens.items()}
@@ -174,6 +179,7 @@ class PlantSimNode(Node):
         # which carries the newest DECK_RANGE
         frames = self.mru.frames(t, s) + self.deck_range.frames(t, s) + self.winch.frames(t, s)
         frames += self.servo.status_frames(t, s['spool_position'], bool(sens['brake_engaged'][0]))
+        frames += self.panel.frames(t)
         # one write for the instant's frames (in this order) instead of one per frame
         sent = self.bus.send_many(frames)
         self.frames_sent += sent
@@ -224,9 +230,11 @@ class PlantSimNode(Node):
             'frames_sent': self.frames_sent, 'frames_failed': self.frames_failed,
             'commands_accepted': sv['accepted'], 'commands_clamped': sv['clamped'],
             'commands_rejected': sv['rejected'], 'watchdog_tripped': sv['watchdog_tripped'],
+            'amp_fault_latched': sv['fault_latched'],
+            'estop_panel_silent': self.panel.is_silent(self.plant.t_s),
             'bus_connected': self.bus.connected, 'scenario': self.scenario.name,
         }
-        values.update({k: v for k, v in sv.items() if k.startswith('rejected_')})
+        values.update({k: v for k, v in sv.items() if k.startswith(('rejected_', 'latched_'))})
         values.update(parameter_counters(self))
         if self.fault:
             level, text = ERROR, f'FAULT: {self.fault}'

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from hcs_can.codec import AliveCounter, CanCodec, frame_crc
-from hcs_plant_sim.devices import Mru, ServoAmplifier, WinchSensors
+from hcs_plant_sim.devices import EStopPanel, Mru, ServoAmplifier, WinchSensors
 
 CODEC = CanCodec()
 SENS = {'heave_m': 0.5, 'heave_rate_mps': 0.2, 'heave_accel_mps2': -0.1, 'roll_rad': 0.01,
@@ -73,20 +73,22 @@ def test_servo_amplifier_accepts_rejects_clamps_and_times_out():
     c = AliveCounter()
     assert amp.receive(_cmd(0.4, counter=c.next()), 0.0)
     assert amp.outputs(0.05) == (pytest.approx(0.4, abs=1e-4), False)
-    # corrupt CRC, wrong DLC, repeated counter: rejected and counted, command kept
+    # corrupt CRC, wrong DLC: rejected and counted, command kept
     bad = bytearray(_cmd(0.9, counter=c.next()).data)
     bad[7] ^= 0x55
     amp.receive(can.Message(arbitration_id=CODEC.frame_id('SERVO_CMD'), is_extended_id=False, data=bad), 0.06)
     amp.receive(can.Message(arbitration_id=CODEC.frame_id('SERVO_CMD'), is_extended_id=False, data=b'\x00' * 4), 0.06)
-    amp.receive(_cmd(0.9, counter=5), 0.06)
-    amp.receive(_cmd(0.9, counter=5), 0.07)            # repeat of 5
     cnt = amp.counters()
-    assert cnt['rejected_checksum'] == 1 and cnt['rejected_dlc'] == 1 and cnt['rejected_counter'] == 1
+    assert cnt['rejected_checksum'] == 1 and cnt['rejected_dlc'] == 1
     # other devices' frames on the shared bus are not command rejections
     amp.receive(CODEC.make_message('MRU_HEAVE', {'MRU_Heave': 0.0}), 0.07)
-    assert amp.counters()['rejected'] == 3
+    assert amp.counters()['rejected'] == 2
+    c = AliveCounter()
+    c.next()
+    assert amp.receive(_cmd(0.9, counter=c.next()), 0.07)   # the corrupt frame was counter 1
     # an out-of-range spool value (raw int16 -32768 = -1.00003) is refused and counted
-    raw = bytearray(_cmd(-1.0, counter=6).data)
+    nxt = c.next()      # the refused frame's counter; the sender sends it again (below)
+    raw = bytearray(_cmd(-1.0, counter=nxt).data)
     raw[0:2] = b'\x00\x80'
     raw[7] = frame_crc(CODEC.frame_id('SERVO_CMD'), raw[:7])
     assert not amp.receive(can.Message(arbitration_id=CODEC.frame_id('SERVO_CMD'), is_extended_id=False,
@@ -94,14 +96,65 @@ def test_servo_amplifier_accepts_rejects_clamps_and_times_out():
     assert amp.counters()['rejected_range'] == 1
     assert amp.outputs(0.08)[0] == pytest.approx(0.9, abs=1e-4)     # last valid command kept
     # HOLD => spool 0, brake on
-    amp.receive(_cmd(0.5, mode=3, counter=7), 0.09)
+    amp.receive(_cmd(0.5, mode=3, counter=nxt), 0.09)
     assert amp.outputs(0.09) == (0.0, True)
-    # silence beyond the timeout => watchdog: spool 0, brake on
-    amp.receive(_cmd(0.5, mode=2, counter=8), 0.10)
+    assert not amp.fault_latched
+    # silence beyond the timeout while the brake was released => spool 0, brake on, latched
+    amp.receive(_cmd(0.5, mode=2, counter=c.next()), 0.10)
     assert amp.outputs(0.15)[0] == pytest.approx(0.5, abs=1e-4)
     assert amp.outputs(0.25) == (0.0, True) and amp.watchdog_tripped
+    assert amp.fault_latched == 'timeout'
     st = CODEC.decode_message(amp.status_frames(0.25, 0.0, True)[0])
-    assert st.signals['ServoSt_WatchdogTripped'] == 1 and st.signals['ServoSt_RejectedFrames'] == 4
+    assert st.signals['ServoSt_WatchdogTripped'] == 1 and st.signals['ServoSt_RejectedFrames'] == 3
+    assert st.signals['ServoSt_FaultLatched'] == 1
+    # commands again: still latched; an IDLE frame (the controller after RESET) clears it
+    amp.receive(_cmd(0.5, mode=2, counter=c.next()), 0.26)
+    assert amp.outputs(0.26) == (0.0, True)
+    amp.receive(_cmd(0.0, mode=0, counter=c.next()), 0.27)
+    amp.receive(_cmd(0.3, mode=2, counter=c.next()), 0.28)
+    assert not amp.fault_latched and amp.outputs(0.28)[0] == pytest.approx(0.3, abs=1e-4)
+
+
+def test_servo_amplifier_latches_on_a_second_sender():
+    """Two senders interleave their alive counters: a jump or a repeat latches spool 0."""
+    for second in (9, None):          # a jump (counter 9 after 1); a repeat (1 again)
+        amp = ServoAmplifier(CODEC, timeout_s=0.1)
+        c = AliveCounter()
+        amp.receive(_cmd(0.4, counter=c.next()), 0.0)
+        assert amp.receive(_cmd(0.4, counter=c.next()), 0.01)
+        last = c.next()
+        amp.receive(_cmd(0.4, counter=last), 0.02)
+        assert not amp.receive(_cmd(0.8, counter=last if second is None else second), 0.03)
+        assert amp.fault_latched == 'counter'
+        assert amp.outputs(0.03) == (0.0, True)
+        assert amp.counters()['rejected_counter' if second is None else 'rejected_counter_jump'] == 1
+        # the real sender's next frames do not release it: the latch holds until IDLE
+        amp.receive(_cmd(0.4, counter=c.next()), 0.04)
+        amp.receive(_cmd(0.4, counter=c.next()), 0.05)
+        assert amp.outputs(0.05) == (0.0, True)
+        amp.receive(_cmd(0.0, mode=0, counter=c.next()), 0.06)
+        assert not amp.fault_latched
+
+
+def test_estop_panel_heartbeat_and_silence():
+    panel = EStopPanel(CODEC, rate_hz=20.0, silent_at_s=1.0)
+    got = []
+    t = 0.0
+    while t < 2.0:
+        got += [(t, CODEC.decode_message(m)) for m in panel.frames(t)]
+        t = round(t + 0.001, 6)
+    times = [tt for tt, _ in got]
+    assert 19 <= len(got) <= 21 and max(times) < 1.0      # 20 Hz, nothing from t = 1 s
+    counters = [d.counter for _, d in got]
+    assert all(b == (a + 1) % 16 for a, b in zip(counters, counters[1:]))
+    assert all(d.signals['EStop_Active'] == 0 for _, d in got)
+    panel = EStopPanel(CODEC, rate_hz=20.0)
+    panel.active = True
+    assert CODEC.decode_message(panel.frames(0.0)[0]).signals['EStop_Active'] == 1
+    panel.silent = True
+    assert panel.frames(1.0) == [] and not panel.peek(1.0)
+    with pytest.raises(ValueError):
+        EStopPanel(CODEC, rate_hz=5.0)
 
 
 def test_deck_range_sensor_frames_and_not_fitted():

@@ -5,6 +5,7 @@ subscriptions to the hcs topics and /diagnostics, the servo command publisher
 from __future__ import annotations
 
 import os
+import secrets
 import threading
 import time
 from collections import deque
@@ -52,6 +53,11 @@ class Probe:
         self.cmd_pub = n.create_publisher(ServoCommand, '/hcs/servo/command', qos)
         self.winch_pub = n.create_publisher(WinchState, '/hcs/winch/state', qos)
         self.set_mode_client = n.create_client(SetMode, '/hcs/controller/set_mode')
+        # publish_command stands in for a controller: its own token, sequence, RESETs
+        self.authority_token = secrets.randbits(64) or 1
+        self.sequence = 0
+        self.reset_count = 0
+        self._armed_once = False
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(n)
         self._thread = threading.Thread(target=self._spin, daemon=True, name='probe-spin')
@@ -94,11 +100,28 @@ class Probe:
     def last(self, store):
         return store[-1][1] if store else None
 
-    def publish_command(self, spool: float, mode: str):
+    def publish_command(self, spool: float, mode: str, *, token: int | None = None,
+                        sequence: int | None = None, reset: bool = False):
+        """One ServoCommand as a controller sends it: this probe's token and the next
+        sequence number unless given (the first command of the probe's own token is
+        preceded by an ARMED one: the servo driver takes a token only in ARMED);
+        reset=True counts one RESET request (carried as reset_count)."""
+        if token is None and not self._armed_once and mode != 'ARMED':
+            self.publish_command(0.0, 'ARMED')
+        if token is None:
+            self._armed_once = True
+        if reset:
+            self.reset_count += 1
         m = ServoCommand()
         m.header.stamp = self.node.get_clock().now().to_msg()
         m.spool_command = float(spool)
         m.mode = mode
+        m.authority_token = self.authority_token if token is None else int(token)
+        if sequence is None:
+            self.sequence += 1
+            sequence = self.sequence
+        m.sequence = int(sequence)
+        m.reset_count = self.reset_count
         self.cmd_pub.publish(m)
 
     def publish_winch(self, **fields):

@@ -1,6 +1,7 @@
 """controller: the heave-compensation loop as a thin rclpy shell around the ROS-free core.
 
-Inputs  /hcs/mru/motion (MruMotion), /hcs/winch/state (WinchState), /hcs/safety/estop (EStop)
+Inputs  /hcs/mru/motion (MruMotion), /hcs/winch/state (WinchState), /hcs/safety/estop (EStop),
+        /hcs/servo/status (ServoStatus: the servo driver's latch, the amplifier's feedback)
 Outputs /hcs/servo/command (ServoCommand), /hcs/controller/status (ControllerStatus, one per
         step), /diagnostics; service /hcs/controller/set_mode (SetMode).
 Core    law.HeaveControlLaw (setpoint ramp + feedforward + PID of eq. 15), modes.ModeMachine,
@@ -24,6 +25,19 @@ by the post-set callback; a rejected update returns successful=False with the re
 and the active gains stay. Every applied change increments gains_revision (status) and
 is published on /diagnostics at once.
 
+Command authority: every ServoCommand carries this controller's random non-zero 64-bit
+token (drawn at start), a sequence number (+1 per command, from 1) and the count of
+RESET requests accepted; the servo driver takes the token when the controller is ARMED
+and refuses every other source (servo_frames.py). A RESET request, accepted in any mode,
+is thus carried down and clears the driver's latched trip.
+Actuator: actuator.ActuatorMonitor reads /hcs/servo/status; while COMPENSATING, a latched
+servo driver or amplifier, a brake held against the release, or a lost status is FAULT
+with FAULT_ACTUATOR, and the law then brakes at once (its output follows the held valve,
+so re-engaging primes the PID from there); COMPENSATING is refused while a latch holds.
+E-stop: an active EStop message counts at once; a released one only once no active one
+came for `estop_release_after_s` (a second publisher's "released" interleaved with the
+panel's "active" releases nothing; the servo driver reads the panel's frames itself).
+
 Safety: the output is 0 in HOLD/FAULT/STOP and never NaN; every float published is
 finite (a non-finite value is replaced by 0 and counted in /diagnostics); the law keeps
 the output and rate limits. The node runs on any executor: `ControllerNode(**kw)` takes
@@ -34,6 +48,7 @@ from __future__ import annotations
 
 import functools
 import math
+import secrets
 import threading
 import time
 
@@ -47,15 +62,16 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from hcs_common.modes import Mode, flag_names
+from hcs_common.modes import FAULT_ACTUATOR, Mode, flag_names
 from hcs_common.ros_helpers import (ERROR, OK, WARN, DiagnosticsPublisher, declare_parameters,
                                     diag_status, parameter_counters, run_nodes)
-from hcs_msgs.msg import ControllerStatus, EStop, MruMotion, ServoCommand, WinchState
+from hcs_msgs.msg import ControllerStatus, EStop, MruMotion, ServoCommand, ServoStatus, WinchState
 from hcs_msgs.srv import SetMode
 
 from hcs_controller import gain_limits
 from hcs_controller import settings as S
 from hcs_controller.gain_watch import GainWatch
+from hcs_controller.actuator import ActuatorMonitor
 from hcs_controller.law import HeaveControlLaw
 from hcs_controller.modes import ModeMachine
 from hcs_controller.pid import Pid
@@ -65,6 +81,13 @@ SENSOR_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
                         history=HistoryPolicy.KEEP_LAST)
 RELIABLE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
                           history=HistoryPolicy.KEEP_LAST)
+# the servo driver refuses a gap in the sequence: reliable with a deep queue, as it reads
+COMMAND_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST)
+_SERVO_STATUS_FIELDS = ('latched', 'latch_reason', 'mode_sent', 'spool_sent',
+                        'brake_released_sent', 'authority_bound', 'commands_refused', 'amp_seen',
+                        'amp_fault_latched', 'amp_watchdog_tripped', 'amp_brake_engaged',
+                        'amp_spool_position')
 
 # changes of these are rate-limited (change_min_interval_s)
 RATE_LIMITED = ('setpoint_mps', 'setpoint_ramp_mps2', 'max_output_step', 'feedforward_gain')
@@ -149,10 +172,20 @@ class ControllerNode(Node):
         self.last_transition = 'start'
         # a fault of the actuator path itself: the stop brakes at once instead of ramping
         self.actuator_fault = False
+        self.actuator = ActuatorMonitor(p['servo_status_timeout_s'], p['actuator_grace_s'])
+        self.actuator_reason = ''
+        self.compensate_refused_actuator = 0
+        # command authority (servo_frames.py): token, sequence, RESETs accepted
+        self.authority_token = secrets.randbits(64) or 1
+        self.sequence = 0
+        self.reset_count = 0
+        self.estop_release_after_s = p['estop_release_after_s']
+        self._estop_active_s = -math.inf
+        self.estop_releases_held = 0
 
         self._lock = threading.RLock()
         group = MutuallyExclusiveCallbackGroup()
-        self.cmd_pub = self.create_publisher(ServoCommand, '/hcs/servo/command', RELIABLE_QOS)
+        self.cmd_pub = self.create_publisher(ServoCommand, '/hcs/servo/command', COMMAND_QOS)
         self.status_pub = self.create_publisher(ControllerStatus, '/hcs/controller/status', RELIABLE_QOS)
         self.input_subs = [
             self.create_subscription(MruMotion, '/hcs/mru/motion', self._on_mru, SENSOR_QOS,
@@ -161,6 +194,9 @@ class ControllerNode(Node):
                                      callback_group=group),
             self.create_subscription(EStop, '/hcs/safety/estop', self._on_estop, RELIABLE_QOS,
                                      callback_group=group)]
+        self.servo_status_sub = self.create_subscription(
+            ServoStatus, '/hcs/servo/status', self._on_servo_status, RELIABLE_QOS,
+            callback_group=group)
         self.inputs_in_process = False
         self.create_service(SetMode, '/hcs/controller/set_mode', self._on_set_mode,
                             callback_group=group)
@@ -209,9 +245,19 @@ class ControllerNode(Node):
 
     @_serialised
     def _on_estop(self, msg: EStop) -> None:
-        self.monitor.on_estop(msg.active)
+        now = self.now_s()
         if msg.active:
-            self._step(self.now_s())  # cut the output now, not at the next tick
+            self._estop_active_s = now
+            self.monitor.on_estop(True)
+            self._step(now)  # cut the output now, not at the next tick
+        elif now - self._estop_active_s >= self.estop_release_after_s:
+            self.monitor.on_estop(False)
+        else:
+            self.estop_releases_held += 1
+
+    @_serialised
+    def _on_servo_status(self, msg: ServoStatus) -> None:
+        self.actuator.on_status({f: getattr(msg, f) for f in _SERVO_STATUS_FIELDS}, self.now_s())
 
     @_serialised
     def _on_timer(self) -> None:
@@ -249,10 +295,22 @@ class ControllerNode(Node):
             else math.nan
         return s
 
+    def _actuator_flags(self, now: float) -> int:
+        """FAULT_ACTUATOR while compensating and the actuator is not doing what is
+        commanded; in any mode, the law brakes at once while it says so."""
+        releasing = bool(self.law.brake_release[0]) or self.machine.mode == Mode.COMPENSATING
+        why = self.actuator.check(now, releasing)
+        if why != self.actuator_reason:
+            if why:
+                self.get_logger().error(f'actuator: {why}')
+            self.actuator_reason = why
+        self.actuator_fault = bool(why)
+        return FAULT_ACTUATOR if why and self.machine.mode == Mode.COMPENSATING else 0
+
     def _evaluate(self, now: float) -> bool:
         """Update the state machine from the active conditions; True on a transition."""
         old = self.machine.mode
-        self.machine.update(self.monitor.active(now))
+        self.machine.update(self.monitor.active(now) | self._actuator_flags(now))
         if self.machine.mode != old:
             self._log_transition(old, self.machine.mode, self.machine.reason)
             return True
@@ -298,6 +356,10 @@ class ControllerNode(Node):
         # until the rope speed command is 0: the actuator's mode is COMPENSATING until then
         cmd.mode = 'COMPENSATING' if stopping else mode
         cmd.measurement_stamp_ns = measurement_stamp_ns
+        self.sequence += 1
+        cmd.authority_token = self.authority_token
+        cmd.sequence = self.sequence
+        cmd.reset_count = self.reset_count
         self.cmd_pub.publish(cmd)
         self.status_pub.publish(self._status(stamp))
 
@@ -348,12 +410,22 @@ class ControllerNode(Node):
         now = self.now_s()
         self._evaluate(now)
         old = self.machine.mode
-        ok, message = self.machine.request(request.mode)
+        req = str(request.mode).strip().upper()
+        blocked = self.actuator.blocking() if req == 'COMPENSATING' and old == Mode.ARMED else ''
+        if blocked:
+            # the actuator would hold the brake: RESET (carried down) first
+            self.compensate_refused_actuator += 1
+            ok, message = False, f'cannot compensate: {blocked}: RESET first'
+        else:
+            ok, message = self.machine.request(request.mode)
+        if ok and req == 'RESET':
+            self.reset_count += 1   # carried to the servo driver in every command
         response.success = bool(ok)
         response.message = message
         response.mode = self.machine.mode.name
-        if self.machine.mode != old:
-            self._log_transition(old, self.machine.mode, self.machine.reason)
+        if self.machine.mode != old or (ok and req == 'RESET'):
+            if self.machine.mode != old:
+                self._log_transition(old, self.machine.mode, self.machine.reason)
             self._step(now)
         elif not ok:
             self.get_logger().warn(f'set_mode {request.mode!r} refused: {message}')
@@ -492,6 +564,14 @@ class ControllerNode(Node):
             'non_finite_outputs_replaced': self.sanitised,
             'scheduling': self.realtime_status,
             'inputs_in_process': self.inputs_in_process,
+            'authority_token': f'{self.authority_token:#018x}',
+            'command_sequence': self.sequence,
+            'reset_count': self.reset_count,
+            'actuator': self.actuator_reason or 'ok',
+            'servo_status_age_s': self.actuator.age(now),
+            'servo_status_messages': self.actuator.statuses,
+            'compensate_refused_actuator': self.compensate_refused_actuator,
+            'estop_releases_held': self.estop_releases_held,
             **parameter_counters(self),
         }
         msg = f'{mode.name}' + (f': {values["faults"]}' if flags else '')

@@ -1,12 +1,18 @@
-"""servo_driver: /hcs/servo/command (ServoCommand) -> SERVO_CMD frames; decodes
-SERVO_STATUS; has its own watchdog.
+"""servo_driver: /hcs/servo/command (ServoCommand) -> SERVO_CMD frames; SERVO_STATUS ->
+/hcs/servo/status (ServoStatus); has its own watchdog.
 
-Each command is sanitised (drivers.servo.ServoCommandCore: NaN -> 0 counted,
-clamp to [-1, 1], mode enum, brake released only in COMPENSATING; spool 0 / STOP
-while an ESTOP frame on the bus says active, whatever the controller sends) and
-sent at once from the subscription callback. A watchdog thread sends spool 0 / HOLD /
-brake engaged frames every `watchdog_resend_period_s` once
-no command arrived for `watchdog_timeout_s`, and reports the trip on /diagnostics.
+Each command is checked and sanitised by servo_frames.ServoCommandCore (command
+authority: the armed controller's token and sequence, refusals counted and latched;
+NaN -> 0 counted, clamp to [-1, 1], mode enum, brake released only in COMPENSATING;
+spool 0 / STOP while an ESTOP frame on the bus says active or the panel fell silent,
+latched until RESET) and sent at once from the subscription callback. A watchdog
+thread sends spool 0 / HOLD / brake engaged frames every `watchdog_resend_period_s`
+once no command arrived for `watchdog_timeout_s` (latched when the brake was released),
+watches the E-stop panel's heartbeat (`estop_timeout_s`) and the amplifier's
+SERVO_STATUS (`amp_status_timeout_s`), and reports every trip on /diagnostics.
+/hcs/servo/status (the driver's latch and the amplifier's feedback) goes out every
+`status_period_s` and at once on a latch, authority or amplifier-state change; the
+controller leaves COMPENSATING when it says the actuator is not doing what is commanded.
 
 Input-to-output latency of the control stack: for every command computed from a fresh
 measurement (ServoCommand.measurement_stamp_ns, the sensor frame's receive time in its
@@ -19,7 +25,7 @@ import threading
 import time
 
 import can
-from hcs_msgs.msg import ServoCommand
+from hcs_msgs.msg import ServoCommand, ServoStatus
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from hcs_can.codec import AliveCounter, FrameError
@@ -28,7 +34,7 @@ from hcs_common.ros_helpers import ERROR, OK, WARN, param, run_nodes
 
 from hcs_drivers.servo_frames import MODE_ENUM, STATUS_OK, ServoCommandCore
 from hcs_drivers.winch_frames import estop_fail_safe
-from hcs_drivers.nodes.driver_base import CanDriverNode, tune_process_for_latency
+from hcs_drivers.nodes.driver_base import PUB_QOS, CanDriverNode, tune_process_for_latency
 
 PARAMS = [
     param('watchdog_timeout_s', 'double',
@@ -36,13 +42,22 @@ PARAMS = [
           max=10.0),
     param('watchdog_resend_period_s', 'double',
           'period of the safe frames while the watchdog is tripped', min=0.001, max=10.0),
+    param('estop_timeout_s', 'double',
+          'no ESTOP frame (the panel heartbeat) for this long -> STOP, latched until RESET',
+          min=0.05, max=10.0),
+    param('amp_status_timeout_s', 'double',
+          'no SERVO_STATUS for this long (once seen) -> /hcs/servo/status amp_seen false',
+          min=0.01, max=10.0),
+    param('status_period_s', 'double', 'period of /hcs/servo/status (also sent on every change)',
+          min=0.001, max=10.0),
     param('in_process_commands', 'bool',
           'single_process only: take the commands of the controller in the same process by '
           'a direct call instead of the topic (one DDS hop less); ignored by servo_driver'),
 ]
 
-# Best effort + depth 1: matches any publisher, and only the newest command matters.
-CMD_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+# Reliable, deep queue: every command of the controller arrives in order (the sequence
+# check refuses a gap); the controller's publisher is reliable with the same depth.
+CMD_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                      history=HistoryPolicy.KEEP_LAST)
 
 
@@ -52,7 +67,7 @@ class ServoDriver(CanDriverNode):
                          accept_repeat=estop_fail_safe, **kw)
         p = self.params
         self.core = ServoCommandCore(p['watchdog_timeout_s'], p['watchdog_resend_period_s'],
-                                     time.monotonic())
+                                     time.monotonic(), p['estop_timeout_s'])
         self._cmd_id = self.codec.frame_id('SERVO_CMD')
         self._alive = AliveCounter()
         self._lock = threading.Lock()
@@ -61,8 +76,12 @@ class ServoDriver(CanDriverNode):
         self.input_to_output = LatencyWindow()  # last 2000 measurement-triggered commands
         self.amp = {}
         self.amp_frames = 0
+        self.amp_last_t: float | None = None
         self._reported_trips = 0
+        self._reported_state = None
+        self._next_status_t = 0.0
         self.in_process = False
+        self.status_pub = self.create_publisher(ServoStatus, '/hcs/servo/status', PUB_QOS)
         self.sub = self.create_subscription(ServoCommand, '/hcs/servo/command', self._on_command,
                                             CMD_QOS)
         self._wd_thread = threading.Thread(target=self._watchdog_loop, name='servo-watchdog',
@@ -97,8 +116,11 @@ class ServoDriver(CanDriverNode):
 
     def _on_command(self, msg: ServoCommand):
         with self._lock:
-            signals, status = self.core.command(msg.spool_command, msg.mode, time.monotonic())
+            signals, status = self.core.command(msg.spool_command, msg.mode, time.monotonic(),
+                                                msg.authority_token, msg.sequence,
+                                                msg.reset_count)
             sent = self._send(signals, status)
+        self._report_changes()
         if sent and msg.measurement_stamp_ns > 0:
             # sensor frame received in its driver -> this frame handed to the bus
             self.input_to_output.add((self.get_clock().now().nanoseconds - msg.measurement_stamp_ns) * 1e-9)
@@ -110,6 +132,9 @@ class ServoDriver(CanDriverNode):
                 out = self.core.check(now)
                 if out is not None:
                     self._send(*out)
+                out = self.core.estop_heartbeat(now)
+                if out is not None:
+                    self._send(*out)
                 wait = self.core.next_deadline(time.monotonic())
                 tripped_now = self.core.watchdog_trips > self._reported_trips
                 self._reported_trips = self.core.watchdog_trips
@@ -117,18 +142,68 @@ class ServoDriver(CanDriverNode):
                 self.get_logger().warning(
                     f"no servo command for {self.core.timeout_s:.3f} s: spool 0, brake engaged")
                 self.publish_diagnostics_now()
+            self._report_changes()
+            now = time.monotonic()
+            if now >= self._next_status_t:
+                self._next_status_t = now + self.params['status_period_s']
+                self.publish_status()
+            wait = min(wait, self._next_status_t - now)
             self._stop.wait(max(wait, 0.0005))
+
+    def _report_changes(self):
+        """A latch, a reset or an authority change: /hcs/servo/status, a log line and
+        /diagnostics at once (from any thread)."""
+        c = self.core
+        state = (c.latched, c.token is not None, self._amp_seen(),
+                 self.amp.get('amp_fault_latched'), self.amp.get('amp_brake_engaged'))
+        if state == self._reported_state or self._stop.is_set() or not self.context.ok():
+            return
+        old, self._reported_state = self._reported_state or ('',), state
+        if c.latched and c.latched != old[0]:
+            self.get_logger().error(f'latched {c.latched}: spool 0, brake engaged until RESET'
+                                    + (f' (refused {c.last_refusal})' if c.refused_total else ''))
+        elif old[0] and not c.latched:
+            self.get_logger().info(f'RESET from the controller in authority: {old[0]} cleared')
+        self.publish_status()
+        self.publish_diagnostics_now()
+
+    def _amp_seen(self) -> bool:
+        return (self.amp_last_t is not None
+                and time.monotonic() - self.amp_last_t <= self.params['amp_status_timeout_s'])
+
+    def publish_status(self):
+        c = self.core
+        m = ServoStatus()
+        m.header.stamp = self.get_clock().now().to_msg()
+        m.latched = bool(c.latched)
+        m.latch_reason = c.latched
+        m.mode_sent = c.last_mode
+        m.spool_sent = float(c.last_spool)
+        m.brake_released_sent = bool(c.last_release)
+        m.authority_bound = c.token is not None
+        m.commands_refused = c.refused_total
+        m.amp_seen = self._amp_seen()
+        a = self.amp
+        m.amp_fault_latched = bool(a.get('amp_fault_latched', False))
+        m.amp_watchdog_tripped = bool(a.get('amp_watchdog_tripped', False))
+        m.amp_brake_engaged = bool(a.get('amp_brake_engaged', True))
+        m.amp_spool_position = float(a.get('amp_spool_position', 0.0))
+        try:
+            self.status_pub.publish(m)
+        except Exception:  # noqa: BLE001 - context shut down under the thread
+            pass
 
     def on_frame(self, dec, stamp, t_s):
         s = dec.signals
         if dec.name == 'ESTOP':
             active = s['EStop_Active'] >= 0.5 or dec.status != 0
             with self._lock:
-                out = self.core.set_estop(active)
+                out = self.core.set_estop(active, t_s)
                 if out is not None:
                     self._send(*out)
             if out is not None:
                 self.get_logger().error('E-stop on the bus: spool 0, STOP, brake engaged')
+            self._report_changes()
             return
         # SERVO_STATUS from the amplifier
         self.amp_frames += 1
@@ -136,8 +211,11 @@ class ServoDriver(CanDriverNode):
                     'amp_watchdog_tripped': bool(round(s['ServoSt_WatchdogTripped'])),
                     'amp_command_clamped': bool(round(s['ServoSt_CommandClamped'])),
                     'amp_brake_engaged': bool(round(s['ServoSt_BrakeEngaged'])),
+                    'amp_fault_latched': bool(round(s['ServoSt_FaultLatched'])),
                     'amp_rejected_frames': int(round(s['ServoSt_RejectedFrames'])),
                     'amp_status': dec.status}
+        self.amp_last_t = t_s
+        self._report_changes()
 
     def extra_diagnostics(self):
         st = self.core.stats()
@@ -145,11 +223,17 @@ class ServoDriver(CanDriverNode):
                   amp_status_frames=self.amp_frames, in_process_commands=self.in_process)
         st.update(self.input_to_output.stats('input_to_output_'))
         st.update(self.amp)
+        st['amp_seen'] = self._amp_seen()
         if self.core.estop_active:
             return ERROR, 'E-stop active: spool 0, STOP', st
+        if self.core.latched:
+            return ERROR, f'latched {self.core.latched}: spool 0, brake engaged until RESET', st
+        if not self.core.estop_heard:
+            return ERROR, 'no ESTOP frame from the panel yet: STOP', st
         if self.core.tripped:
             return ERROR, 'servo watchdog tripped: no command, spool 0 sent', st
-        if self.amp.get('amp_watchdog_tripped') or self.amp.get('amp_status'):
+        if (self.amp.get('amp_watchdog_tripped') or self.amp.get('amp_status')
+                or self.amp.get('amp_fault_latched')):
             return WARN, 'amplifier reports watchdog/status', st
         if self.core.non_finite or self.core.unknown_mode:
             return WARN, 'non-finite or invalid commands were replaced by 0', st
