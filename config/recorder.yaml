@@ -21,7 +21,10 @@ recorder:
     write_queue_messages: 200000   # writer queue bound; a message beyond it is dropped and counted
     lag_warn_s: 0.05               # WARN when a topic's receive-lag p99 (log time - stamp) exceeds this
     lag_window: 2000               # messages per topic the lag p50/p99/max are taken over
-    drain_quiet_s: 0.3             # on SIGINT: take what the middleware holds until nothing came this long ...
-    drain_timeout_s: 5.0           # ... or this long passed (what is left is counted)
+    drain_quiet_s: 3.5             # on SIGINT: take what the middleware holds until nothing sent before
+                                   # the SIGINT came this long
+                                   # (> Fast DDS's 3 s heartbeat period: a sample lost on the wire is
+                                   # repaired after the publisher's next heartbeat) ...
+    drain_timeout_s: 6.0           # ... or this long passed (what is left is counted)
     realtime_priority: 10          # SCHED_FIFO below the control path (50) and the plant (40), above the
                                    # time-shared rest (the tuner); 0 = time-shared

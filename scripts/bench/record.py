@@ -7,7 +7,10 @@
    RATE Hz each (N*RATE msgs/s offered), counting only (write_enabled:=false);
 2. recording: the same, writing zstd-chunked MCAP; same run, same publishers;
    msgs_per_s / mb_per_s sustained over --duration, drops = published - recorded;
-   CPU of the recorder process (share of one core);
+   CPU of the recorder process (share of one core); the recording's rate as a share of
+   the baseline's (target >= 90 %); receive lag from the file (log_time - publish_time,
+   the publisher's source timestamp: the strings carry no header), p50/p99/max over
+   every message and the worst topic's p99;
 3. player timing: a synthetic 10 s run (truth, status, servo at 50 Hz) played into a
    subscriber process; error = (reception offset - recorded offset), constant latency
    removed; p50/p99/max (the issue's target: p99 <= 5 ms).
@@ -100,11 +103,26 @@ def throughput(tmp: Path, write: bool, a) -> dict:
            'received_per_topic': s['received_per_topic'],
            'span_s': span, 'recorder_lag_s': (s['last_rx_ns'] - max(last)) / 1e9,
            'recorder_cpu_share': (cpu1 - cpu0) / (w1 - w0)}
+    res['recorder_stats'] = {k: s.get(k) for k in ('dropped_queue_full', 'left_at_stop', 'drained_on_stop',
+                                                   'write_queue_max_depth', 'not_written', 'scheduling')}
     if write:
+        res['receive_lag'] = file_lag(out)
         res['mb_per_s'] = s['bytes'] / span / 1e6
         res['file_mb'] = out.stat().st_size / 1e6 if out.exists() else None
         res['payload_bytes'] = s['bytes']
     return res
+
+
+def file_lag(path: Path) -> dict:
+    """Receive lag of a recording: over all its messages, and its worst topic's p99."""
+    from hcs_bag.bag_reader import Bag
+    from hcs_bag.receive_lag import lag_of_messages, percentiles_ms, worst
+    recs = [(m.topic, m.log_time_ns, None, m.publish_time_ns) for m in Bag(str(path)).messages()]
+    per_topic = lag_of_messages(recs)
+    topic, p99 = worst(per_topic)
+    return {'basis': 'log_time - publish_time (source timestamp)',
+            **percentiles_ms([log - pub for _, log, _, pub in recs]),
+            'worst_topic': topic, 'worst_topic_p99_ms': p99}
 
 
 def player_timing(tmp: Path) -> dict:
@@ -152,6 +170,12 @@ def table(r: dict) -> str:
             ('recorder CPU (1 core)', f'{100 * b["recorder_cpu_share"]:.0f} %',
              f'{100 * w["recorder_cpu_share"]:.0f} %')]
     lines = [f'{a:<24}{x:>22}{y:>14}' for a, x, y in rows]
+    lag = w['receive_lag']
+    lines.append(f'recording {w["msgs_per_s"]:.0f} msgs/s = {100 * r["recording_share_of_baseline"]:.1f} % of '
+                 f'the no-write baseline of the same run ({b["msgs_per_s"]:.0f} msgs/s; target >= '
+                 f'{100 * r["target_share_of_baseline"]:.0f} %: {"MET" if r["share_target_met"] else "NOT MET"}); '
+                 f'receive lag p50 {lag["p50_ms"]:.1f} ms, p99 {lag["p99_ms"]:.1f} ms, max {lag["max_ms"]:.1f} ms '
+                 f'(worst topic p99 {lag["worst_topic_p99_ms"]:.1f} ms)')
     lines.append(f'machine: {r["cpus"]} CPUs, load {r["load_avg_1min"]["start"]:.1f} -> '
                  f'{r["load_avg_1min"]["end"]:.1f}, CPU pressure (avg60) '
                  f'{r["cpu_pressure_some_avg60_pct"]["start"]} -> {r["cpu_pressure_some_avg60_pct"]["end"]} %')
@@ -181,7 +205,13 @@ def main() -> int:
         base = throughput(tmp, False, a)
         rec = throughput(tmp, True, a)
         play = player_timing(tmp)
+    import datetime
+    import platform
+    share = rec['msgs_per_s'] / base['msgs_per_s'] if base['msgs_per_s'] else 0.0
     result = {
+        'date_utc': datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds'),
+        'machine': {'cpus': os.cpu_count(), 'python': platform.python_version(),
+                    'host': platform.node(), 'note': 'shared by other agents'},
         'duration_s': a.duration, 'topics': a.topics, 'rate_hz_per_topic': a.rate,
         'message_bytes': 100, 'executor': a.executor, 'cpus': os.cpu_count(),
         'publisher_depth': a.pub_depth,
@@ -192,6 +222,10 @@ def main() -> int:
         'target_msgs_per_s': 20000,
         'target_met': rec['msgs_per_s'] >= 20000 * 0.98 and rec['drops'] == 0,
         'player_timing_error_p99_ms': play['error_p99_ms'],
+        'recording_share_of_baseline': share, 'target_share_of_baseline': 0.9,
+        'share_target_met': share >= 0.9 and rec['drops'] == 0,
+        'receive_lag_p50_ms': rec['receive_lag']['p50_ms'], 'receive_lag_p99_ms': rec['receive_lag']['p99_ms'],
+        'receive_lag_max_ms': rec['receive_lag']['max_ms'],
         'baseline': base, 'recording': rec, 'player_timing': play,
     }
     write_result(a.out, result, table(result))

@@ -11,9 +11,10 @@ message. ``on_message(topic, data, source_timestamp_ns, receive_ns)`` runs on th
 thread. Message-lost events (the reader's history overwritten before the take) are read
 from each subscription's event handle and added to ``lost``.
 
-``stop_accepting`` ends the takes; ``drain(quiet_s, timeout_s)`` keeps taking until no
-subscription has had anything for ``quiet_s`` or ``timeout_s`` passed (SIGINT: what the
-middleware still holds for the recorder is written, not lost).
+``stop_accepting`` ends the receive thread; ``drain(quiet_s, timeout_s, stop_ns)`` keeps
+taking until nothing sent before the stop came for ``quiet_s`` or ``timeout_s`` passed
+(SIGINT: what the middleware still holds for the recorder, or will deliver once the
+publisher repairs a sample lost on the wire, is written, not lost).
 """
 from __future__ import annotations
 
@@ -40,6 +41,7 @@ class RawReceiver:
         self._running = True
         self.lost = 0
         self.taken = 0
+        self.drained_after_stop = 0     # taken in the drain, sent after the stop request
         self.last_take_mono = time.monotonic()
         self.errors = 0
         self.last_error = ''
@@ -98,21 +100,26 @@ class RawReceiver:
                 self.last_error = f'{type(exc).__name__}: {exc}'
                 time.sleep(0.01)
 
-    def _take(self, topic, h, typ) -> int:
+    def _take(self, topic, h, typ, sent_by_ns: int | None = None) -> int:
+        """Take up to _BATCH; returns how many (with sent_by_ns: how many of them were
+        sent at or before it)."""
         on_message, now = self._on_message, time.time_ns
-        n = 0
+        n = counted = 0
         with h:
             while n < _BATCH:
                 got = h.take_message(typ, True)
                 if got is None:
                     break
                 data, info = got
-                on_message(topic, data, info['source_timestamp'], now())
+                src = info['source_timestamp']
+                on_message(topic, data, src, now())
                 n += 1
+                if sent_by_ns is None or src <= sent_by_ns:
+                    counted += 1
         if n:
             self.taken += n
             self.last_take_mono = time.monotonic()
-        return n
+        return counted
 
     def _read_lost(self, subs) -> None:
         for _, _, _, ev in subs:
@@ -130,16 +137,19 @@ class RawReceiver:
         self._gc.trigger_guard_condition()
         self._thread.join(5.0)
 
-    def drain(self, quiet_s: float, timeout_s: float) -> int:
-        """After stop_accepting: take until every subscription was empty for quiet_s or
-        timeout_s passed; returns how many were taken."""
+    def drain(self, quiet_s: float, timeout_s: float, stop_ns: int) -> int:
+        """After stop_accepting: take until nothing sent at or before stop_ns (the stop
+        request, wall clock) came for quiet_s, or timeout_s passed (a graph that goes on
+        publishing does not hold the stop up); returns how many such messages were taken
+        (later ones are taken and written too)."""
         with self._lock:
             subs = list(self._subs)
+        taken0 = self.taken
         t_end = time.monotonic() + timeout_s
         quiet_since = time.monotonic()
         total = 0
         while time.monotonic() < t_end:
-            n = sum(self._take(topic, h, typ) for topic, h, typ, _ in subs)
+            n = sum(self._take(topic, h, typ, stop_ns) for topic, h, typ, _ in subs)
             total += n
             now = time.monotonic()
             if n:
@@ -149,6 +159,7 @@ class RawReceiver:
             else:
                 time.sleep(0.005)
         self._read_lost(subs)
+        self.drained_after_stop = self.taken - taken0 - total
         return total
 
     def destroy(self) -> None:

@@ -72,7 +72,8 @@ PARAMS = [
           min=0.0001, max=60.0),
     param('lag_window', 'int', 'messages per topic the receive-lag figures are taken over',
           min=10, max=1_000_000),
-    param('drain_quiet_s', 'double', 'on SIGINT: stop taking once nothing came for this long',
+    param('drain_quiet_s', 'double', 'on SIGINT: stop taking once nothing sent before it came '
+          'for this long',
           min=0.01, max=10.0),
     param('drain_timeout_s', 'double', 'on SIGINT: at most this long to take and write what is '
           'left', min=0.1, max=600.0),
@@ -263,10 +264,11 @@ class Recorder(Node):
             return
         self.accepting = False
         p = self.params
+        stop_ns = time.time_ns()
         t_end = time.monotonic() + p['drain_timeout_s']
         self.rx.stop_accepting()
-        self.drained = self.rx.drain(p['drain_quiet_s'], p['drain_timeout_s'])
-        self._finish(max(0.1, t_end - time.monotonic()))
+        self.drained = self.rx.drain(p['drain_quiet_s'], p['drain_timeout_s'], stop_ns)
+        self._finish(max(1.0, t_end - time.monotonic()))
 
     def _finish(self, timeout_s):
         if self._finished:
@@ -302,7 +304,8 @@ class Recorder(Node):
                  'written': w.total_messages, 'bytes': w.total_bytes,
                  'message_lost_events': self.rx.lost, 'not_written': q.not_written,
                  'dropped_queue_full': q.dropped_queue_full, 'left_at_stop': q.left_at_stop,
-                 'drained_on_stop': self.drained, 'write_queue_max_depth': q.max_depth,
+                 'drained_on_stop': self.drained, 'drained_sent_after_stop': self.rx.drained_after_stop,
+                 'write_queue_max_depth': q.max_depth,
                  'disk_errors': self.disk_errors, 'first_rx_ns': self.first_rx_ns,
                  'last_rx_ns': self.last_rx_ns, 'write_enabled': self.params['write_enabled'],
                  'executor': self.params['executor'], 'scheduling': self.realtime_status,
