@@ -1,19 +1,24 @@
 #!/usr/bin/env python3
-"""Plant-core benchmark: speed of the batch plant and its accuracy against solve_ivp.
+"""Plant-core benchmark: speed of the compiled plant kernels and their accuracy against solve_ivp.
 
   ./scripts/bench.sh plant [--quick]        (or: . scripts/env.sh; python scripts/bench/plant.py)
 
 Measured in one run (the machine is shared: the numpy baseline below, a 64-element
-multiply, is measured in the same run so the figures can be compared across loads):
-  rtf_single          simulated s per wall s, one plant, offline: 60 s of paper_case1 at
-                      5 ms steps with the sensors read every step (closed-loop use)
-  rtf_single_1khz     the same at the node's 1 kHz physics sub-steps
+multiply, is measured in the same run, before, between and after, so the figures can be
+compared across loads):
+  rtf_single          simulated s per wall s, one plant, offline: 60 s of paper_case1,
+                      physics at 1 kHz (the node's step), the sensors read every 5 ms
+                      control step (closed-loop use); target >= 200
+  rtf_single_5ms      the same with 5 ms physics steps
+  rtf_node_1khz       the node's pattern: step(cmd, 1 ms) and sensors() every 1 ms
   ga_pop50_30s_wall_s 50 plants x 30 s closed loop (local PI law), target <= 1 s
-  batch64_60s_wall_s  64 plants x 60 s closed loop, target <= 3 s
-  solve_ivp_ratio     one plant, 60 s, spool command held over 50 ms segments: wall
-                      time of scipy solve_ivp (Radau, rtol 1e-8) / wall time of ours;
-                      with the max deviation of the two trajectories (payload z,
-                      relative velocity, rope speed, load pressure)
+  batch64_60s_wall_s  64 plants x 60 s closed loop (local PI law), default 1 ms physics,
+                      target <= 1 s
+  solve_ivp_*         one plant, 60 s, spool command held over 50 ms segments: scipy
+                      solve_ivp (Radau, rtol 1e-8) on the same laws (reference.py) against
+                      the fixed-step kernel at the default step (1 ms) and at 5 ms; the
+                      max deviation of every state as a share of its range over the run
+                      (target <= 1 % at the default step)
 Writes runs/bench/plant.json and prints a table.
 """
 from __future__ import annotations
@@ -30,8 +35,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from hcs_plant_sim.closed_loop import run_closed_loop
-from hcs_plant_sim.plant import BatchPlant
-from hcs_plant_sim.reference import make_rhs, state_vector
+from hcs_plant_sim.plant import DEFAULT_MAX_STEP_S, BatchPlant
+from hcs_plant_sim.reference import make_rhs, set_state_vector, state_vector
 from hcs_plant_sim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -49,14 +54,25 @@ def baseline_op_ns(reps=50000):
     return (time.perf_counter() - t0) / reps * 1e9
 
 
-def rtf_single(sc, dur, h):
+def rtf_single(sc, dur, h, control_dt=0.005):
     pl = BatchPlant(None, sc, n=1, max_step_s=h)
     pl.set_brake(False)
-    steps = int(round(dur / 0.005))
+    steps = int(round(dur / control_dt))
     t0 = time.perf_counter()
     for i in range(steps):
         pl.sensors()
-        pl.step(0.2 * np.sin(0.005 * i), 0.005)
+        pl.step(0.2 * np.sin(control_dt * i), control_dt)
+    return dur / (time.perf_counter() - t0)
+
+
+def rtf_node(sc, dur, h=0.001):
+    pl = BatchPlant(None, sc, n=1, max_step_s=h)
+    pl.set_brake(False)
+    steps = int(round(dur / h))
+    t0 = time.perf_counter()
+    for i in range(steps):
+        pl.step(0.2 * np.sin(h * i), h)
+        pl.sensors()
     return dur / (time.perf_counter() - t0)
 
 
@@ -86,41 +102,45 @@ def command(t):
     return 0.25 * np.sin(0.7 * t) + 0.1 * np.sin(3.1 * t)
 
 
-def ivp_compare(sc, dur, seg=0.05):
-    keys = ('payload_z', 'relative_velocity', 'rope_speed', 'load_pressure')
+STATE_NAMES = ('payload_x_m', 'payload_y_m', 'payload_z_m', 'payload_vx_mps', 'payload_vy_mps',
+               'payload_vz_mps', 'rope_length_m', 'rope_speed_mps', 'load_pressure_pa', 'spool_position',
+               'spool_rate_ps', 'accumulator_gas_m3')
 
-    def sample(pl):
-        tr = pl.truth()
-        return np.array([tr['payload_z_m'][0], tr['relative_velocity_mps'][0],
-                         tr['rope_speed_mps'][0], tr['load_pressure_pa'][0]])
+
+def ivp_compare(sc, dur, steps=(DEFAULT_MAX_STEP_S, 0.005), seg=0.05):
+    """Radau on reference.py's ODE against the kernel at each step in `steps`; returns
+    (wall of Radau, {step: wall of ours}, {step: {state: max |dev| / range}}, ranges)."""
     n_seg = int(round(dur / seg))
-    ours = BatchPlant(None, sc, n=1, max_step_s=0.005)
-    ours.set_brake(False)
-    ref = BatchPlant(None, sc, n=1, max_step_s=0.005)
+    ref = BatchPlant(None, sc, n=1)
     ref.set_brake(False)
     y = state_vector(ref)
     rhs = make_rhs(ref)
-    a_ours, a_ref = [], []
-    t0 = time.perf_counter()
-    for i in range(n_seg):
-        ours.step(command(i * seg), seg)
-        a_ours.append(sample(ours))
-    wall_ours = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    a_ref = [y]
     scale = np.abs(y) + 1e-3
+    t0 = time.perf_counter()
     for i in range(n_seg):
         c = command(i * seg)
         sol = solve_ivp(lambda t, yy: rhs(t, yy, c), (i * seg, (i + 1) * seg), y, method='Radau',
                         rtol=1e-8, atol=1e-9 * scale)
         y = sol.y[:, -1]
-        ref.set_state({'P': y[0:3, None], 'V': y[3:6, None], 'L': y[6:7], 'u': y[7:8], 'p': y[8:9],
-                       'xs': y[9:10], 'vs': y[10:11], 'vg': y[11:12],
-                       'ps': [ref.p0 * (ref.v0 / y[11]) ** ref.n_poly], 't_s': (i + 1) * seg})
-        a_ref.append(sample(ref))
+        a_ref.append(y)
     wall_ref = time.perf_counter() - t0
-    dev = np.max(np.abs(np.array(a_ours) - np.array(a_ref)), axis=0)
-    rng = np.ptp(np.array(a_ref), axis=0)
-    return wall_ref / wall_ours, wall_ours, wall_ref, dict(zip(keys, dev.tolist())), dict(zip(keys, rng.tolist()))
+    set_state_vector(ref, y, n_seg * seg)
+    a_ref = np.array(a_ref)
+    rng = np.ptp(a_ref, axis=0)
+    walls, shares = {}, {}
+    for h in steps:
+        ours = BatchPlant(None, sc, n=1, max_step_s=h)
+        ours.set_brake(False)
+        a_ours = [state_vector(ours)]
+        t0 = time.perf_counter()
+        for i in range(n_seg):
+            ours.step(command(i * seg), seg)
+            a_ours.append(state_vector(ours))
+        walls[h] = time.perf_counter() - t0
+        dev = np.max(np.abs(np.array(a_ours) - a_ref), axis=0)
+        shares[h] = {k: float(d / r) if r > 0 else 0.0 for k, d, r in zip(STATE_NAMES, dev, rng)}
+    return wall_ref, walls, shares, dict(zip(STATE_NAMES, rng.tolist()))
 
 
 def convergence(names, dur):
@@ -154,59 +174,100 @@ def convergence(names, dur):
     return out
 
 
+def _machine():
+    import os
+    info = {'node': platform.node(), 'machine': platform.machine(), 'cpus': os.cpu_count(),
+            'python': platform.python_version(), 'numpy': np.__version__}
+    try:
+        import numba
+        info['numba'] = numba.__version__
+    except ImportError:
+        pass
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                info['cpu'] = line.split(':', 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return info
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--quick', action='store_true', help='shorter runs (solve_ivp over 10 s)')
     args = ap.parse_args(argv)
+    import os
+    from hcs_plant_sim import kernels
     sc = load_scenario('paper_case1')
+    kernel_status = kernels.ensure_compiled()
+    BatchPlant(None, sc, n=1).step(0.0, 0.005)           # first call out of the timings
     base0 = baseline_op_ns()
+    load0 = os.getloadavg()[0]
     res = {
-        'rtf_single': rtf_single(sc, 60.0, 0.005),
-        'rtf_single_1khz': rtf_single(sc, 20.0 if args.quick else 60.0, 0.001),
+        'rtf_single': rtf_single(sc, 20.0 if args.quick else 60.0, DEFAULT_MAX_STEP_S),
+        'rtf_single_5ms': rtf_single(sc, 20.0 if args.quick else 60.0, 0.005),
+        'rtf_node_1khz': rtf_node(sc, 10.0 if args.quick else 30.0),
         'ga_pop50_30s_wall_s': closed_loop_wall(sc, 50, 30.0),
         'batch64_60s_wall_s': closed_loop_wall(sc, 64, 60.0),
     }
+    t0 = time.perf_counter()
+    r = run_closed_loop(sc, PiLaw(0.3, 0.3, 64, sc.setpoint_mps, sc.setpoint_ramp_mps2), 64, duration_s=60.0,
+                        seed=list(range(64)))
+    res['batch64_60s_wall_s_sea_per_plant'] = time.perf_counter() - t0
+    assert np.isfinite(r.truth['payload_z_m']).all()
+    base_mid = baseline_op_ns()
     claw = controller_law(sc, 50)
     if claw is not None:
         res['ga_pop50_30s_wall_s_controller_law'] = closed_loop_wall(sc, 50, 30.0, claw)
-    ratio, w_ours, w_ref, dev, rng = ivp_compare(sc, 10.0 if args.quick else 60.0)
+    ivp_dur = 10.0 if args.quick else 60.0
+    w_ref, w_ours, shares, rng = ivp_compare(sc, ivp_dur)
     conv = convergence(('paper_case1', 'paper_case2'), 30.0 if args.quick else 60.0)
     base1 = baseline_op_ns()
+    h0 = DEFAULT_MAX_STEP_S
     res.update({
-        'solve_ivp_ratio': ratio, 'solve_ivp_wall_s': w_ref, 'ours_wall_s': w_ours,
-        'solve_ivp_duration_s': 10.0 if args.quick else 60.0,
-        'solve_ivp_max_deviation': dev, 'solve_ivp_signal_range': rng,
-        'baseline_numpy_mul64_ns': 0.5 * (base0 + base1),
+        'solve_ivp_duration_s': ivp_dur, 'solve_ivp_wall_s': w_ref,
+        'ours_wall_s': {f'{1e3 * h:g}ms': w for h, w in w_ours.items()},
+        'solve_ivp_ratio': w_ref / w_ours[h0],
+        'solve_ivp_max_deviation_share_of_range': {f'{1e3 * h:g}ms': v for h, v in shares.items()},
+        'solve_ivp_worst_share_of_range': max(shares[h0].values()),
+        'solve_ivp_signal_range': rng,
+        'default_step_s': h0,
+        'baseline_numpy_mul64_ns': {'before': base0, 'between': base_mid, 'after': base1,
+                                    'mean': (base0 + base_mid + base1) / 3.0},
         'convergence_halving_step': conv,
-        'targets': {'ga_pop50_30s_wall_s': 1.0, 'batch64_60s_wall_s': 3.0},
-        'scenario': sc.name, 'python': platform.python_version(),
+        'targets': {'rtf_single': '>= 200', 'ga_pop50_30s_wall_s': '<= 1.0', 'batch64_60s_wall_s': '<= 1.0',
+                    'solve_ivp_worst_share_of_range': '<= 0.01'},
+        'kernels': kernel_status,
+        'scenario': sc.name, 'machine': _machine(),
+        'load_average_1min': {'start': load0, 'end': os.getloadavg()[0]},
         'date_utc': _dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds'),
     })
-    try:
-        import os
-        res['load_average'] = os.getloadavg()[0]
-    except OSError:
-        pass
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(res, indent=2) + '\n')
     rows = [
-        ('rtf_single (5 ms, sensors each step)', f"{res['rtf_single']:.1f} x real time", ''),
-        ('rtf_single_1khz (node sub-steps)', f"{res['rtf_single_1khz']:.1f} x real time", '>= 1'),
+        ('rtf_single (1 kHz physics, sensors every 5 ms)', f"{res['rtf_single']:.0f} x real time", '>= 200'),
+        ('rtf_single_5ms (5 ms physics)', f"{res['rtf_single_5ms']:.0f} x real time", ''),
+        ('rtf_node_1khz (step + sensors every 1 ms)', f"{res['rtf_node_1khz']:.0f} x real time", ''),
         ('ga_pop50_30s_wall_s', f"{res['ga_pop50_30s_wall_s']:.2f} s", '<= 1.0'),
-        ('batch64_60s_wall_s', f"{res['batch64_60s_wall_s']:.2f} s", '<= 3.0'),
+        ('batch64_60s_wall_s', f"{res['batch64_60s_wall_s']:.2f} s", '<= 1.0'),
+        ('batch64_60s, a sea per plant', f"{res['batch64_60s_wall_s_sea_per_plant']:.2f} s", ''),
         ('ga_pop50_30s with HeaveControlLaw', f"{res.get('ga_pop50_30s_wall_s_controller_law', float('nan')):.2f} s",
-         '<= 1.0'),
-        ('solve_ivp_ratio (Radau / ours)', f"{ratio:.1f} x  ({w_ref:.2f} s / {w_ours:.3f} s)", ''),
+         ''),
+        ('baseline numpy mul (64,) before/between/after',
+         '{before:.0f} / {between:.0f} / {after:.0f} ns'.format(**res['baseline_numpy_mul64_ns']), 'same run'),
+        (f'solve_ivp Radau {ivp_dur:g} s / ours', f"{w_ref:.1f} s / {w_ours[h0]:.3f} s", ''),
     ]
-    rows += [(f'  max deviation {k}', f'{v:.3g}', f'range {rng[k]:.3g}') for k, v in dev.items()]
+    for k in STATE_NAMES:
+        rows.append((f'  |dev| / range {k}', f"{100 * shares[h0][k]:.3f} % (5 ms: {100 * shares[0.005][k]:.2f} %)",
+                     f'<= 1 %, range {rng[k]:.3g}'))
     rows.append((f"convergence law: {conv['law']}", '', ''))
     for name in ('paper_case1', 'paper_case2'):
         for k, v in conv[name].items():
             rows.append((f'  {name} {k} 5 / 2.5 ms', f"{v['h5ms']:.5g} / {v['h2_5ms']:.5g}",
                          f"change {100 * v['rel_change']:.3f} % (< 0.5 %)"))
-    rows.append(('baseline numpy mul (64,)', f"{res['baseline_numpy_mul64_ns']:.0f} ns", 'same run'))
-    if 'load_average' in res:
-        rows.append(('load average (1 min)', f"{res['load_average']:.2f}", f'{__import__("os").cpu_count()} cpus'))
+    rows.append(('load average (1 min) start / end',
+                 '{start:.2f} / {end:.2f}'.format(**res['load_average_1min']), f'{os.cpu_count()} cpus'))
     w = max(len(r[0]) for r in rows)
     print(f"{'figure':<{w}}  {'measured':<34}  target/ref")
     for r in rows:

@@ -443,27 +443,33 @@ def _entry_calls():
     }
 
 
-def ensure_compiled() -> dict:
-    """Load (or compile) every kernel once per process; returns {kernel: 'cache' | 'compiled'}.
+PLANT_KERNELS = ('advance', 'sensors', 'truth_series', 'harmonics_series')
+
+
+def ensure_compiled(names=None) -> dict:
+    """Load (or compile) the entry kernels `names` (default: all) once per process;
+    returns {kernel: 'cache' | 'compiled'} of those loaded so far.
 
     A failed compile raises KernelError naming the kernel. Kernels compiled because their
     cache was missing or stale are named in one warning on the 'hcs_plant_sim.kernels'
     logger (./scripts/setup.sh warms the cache: `python -m hcs_plant_sim.warm_cache`)."""
-    if _status:
-        return dict(_status)
     import logging
     import time
+    calls = _entry_calls()
+    todo = [k for k in (calls if names is None else names) if k not in _status]
+    if not todo:
+        return dict(_status)
     t0 = time.perf_counter()
-    for name, call in _entry_calls().items():
+    compiled = []
+    for name in todo:
         try:
-            call()
+            calls[name]()
         except Exception as exc:  # noqa: BLE001 - numba raises many types; name the kernel
             raise KernelError(f'hcs_plant_sim.kernels.{name}: compile failed ({type(exc).__name__}: '
                               f'{exc}); the plant has no other implementation of its physics') from exc
-    for name, disp in KERNELS.items():
-        st = disp.stats
-        _status[name] = 'compiled' if st.cache_misses else 'cache'
-    compiled = [k for k, v in _status.items() if v == 'compiled']
+        _status[name] = 'compiled' if KERNELS[name].stats.cache_misses else 'cache'
+        if _status[name] == 'compiled':
+            compiled.append(name)
     if compiled:
         logging.getLogger('hcs_plant_sim.kernels').warning(
             'hcs_plant_sim.kernels: no usable compile cache for %s: compiled in %.1f s '

@@ -253,7 +253,7 @@ class BatchPlant:
         self._tip_cols = np.array(tip_cols, dtype=np.int64)
         self._all_cols = np.array(tip_cols + [c for c in range(2 * nc) if c not in tip_cols], dtype=np.int64)
         self._sea_args = self.points.kernel_args()
-        kn.ensure_compiled()
+        kn.ensure_compiled(kn.PLANT_KERNELS)
 
     def _coefficients(self, h):
         """The constants of a step h as the float64 array the kernels index (kernels.H ...)."""

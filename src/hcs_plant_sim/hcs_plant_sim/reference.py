@@ -28,6 +28,7 @@ def set_state_vector(plant, y, t_s):
 
 def make_rhs(plant):
     """f(t, y, cmd) for plant (n = 1) with its current constants and kinematics."""
+    kn.ensure_compiled(('plant_rhs',))
     cf = plant._coefficients(plant.max_step_s)
     om, ph, coef, c0 = plant.points.kernel_args()
     cols = plant._tip_cols
