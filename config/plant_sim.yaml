@@ -33,6 +33,8 @@ plant_sim:
     relvel_noise_mps: 0.0          # relative-velocity sensor noise (std)
     deck_range_rate_hz: 200.0      # boom-tip range sensor (DECK_RANGE; 0 = not fitted)
     deck_range_noise_mps: 0.0      # its range-rate noise (std)
+    deck_range_dropout_at_s: -1.0  # test hook: no DECK_RANGE frames from this sim time (< 0 = never)
+    deck_range_dropout_s: 0.0      # test hook: for this long
     realtime_priority: 40          # SCHED_FIFO below the control path (50): the plant stands for
                                    # hardware, the GA tuner and the recorder must not stall it
     executor: events               # events: rclpy EventsExecutor (half the CPU per callback) | single

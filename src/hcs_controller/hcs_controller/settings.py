@@ -131,6 +131,19 @@ SETTINGS: tuple[Field, ...] = (
     setting('load_pressure_max_pa', 'double', 'FAULT above this |load pressure| [Pa]', 0.0, 1e9, scope='node'),
     setting('supply_pressure_max_pa', 'double', 'FAULT above this supply pressure [Pa]', 0.0, 1e9, scope='node'),
     setting('diagnostics_period_s', 'double', 'period of /diagnostics [s]', 0.05, 60.0, scope='node'),
+    # --- plausibility of the sensor values (plausibility.py): FAULT_INVALID_STATUS
+    setting('stuck_time_s', 'double',
+            'a value repeated bit-exactly this long while the plant moves is stuck (its counter may '
+            'count); longer than a well-compensated loop holds the relative velocity constant [s]',
+            0.1, 60.0, scope='node'),
+    setting('plausibility_moving_mps', 'double',
+            'the vessel heaves when the MRU heave rate spans more than this over a frozen interval; a '
+            'heave rate frozen at |rate| >= this is stuck [m/s]', 0.0, 10.0, scope='node', min_exclusive=True),
+    setting('crosscheck_mps', 'double',
+            'largest |relative velocity - (deck range rate - rope speed)| (where the range sensor is '
+            'valid) [m/s]', 0.0, 10.0, scope='node', min_exclusive=True),
+    setting('crosscheck_time_s', 'double', 'the cross-check fails after this long beyond its bound [s]',
+            0.0, 10.0, scope='node'),
     # --- changes at run time (gain_watch.py; rate limit of the setpoint and the limits)
     setting('change_min_interval_s', 'double',
             'a change of setpoint_mps, setpoint_ramp_mps2, max_output_step or feedforward_gain is refused '

@@ -8,7 +8,11 @@
   status bits (`valid` false or `status` != 0), non-finite values, rope length outside
   its limits, rope speed beyond its limit, load or supply over-pressure.
 - `SafetyMonitor`: keeps the flags of the latest sample of each input, the E-stop
-  state and both watchdogs, and reports the active conditions (`active(now)`).
+  state and both watchdogs, and reports the active conditions (`active(now)`). With a
+  `plausibility.Plausibility` it also feeds every sample to it: a stuck value whose
+  frames keep coming, or the encoder's rope speed disagreeing with the relative
+  velocity, is FAULT_INVALID_STATUS (the sensor's data are not valid, whatever its
+  status bits say), with the finding in `implausible`.
 The flags are the FAULT_* bits of hcs_msgs/ControllerStatus (modes.py).
 """
 from __future__ import annotations
@@ -94,8 +98,11 @@ def check_winch(sample: dict, limits: Limits) -> int:
 class SafetyMonitor:
     """Latest-sample flags + watchdogs + E-stop -> active condition flags."""
 
-    def __init__(self, limits: Limits, mru_timeout_s: float, sensor_timeout_s: float):
+    def __init__(self, limits: Limits, mru_timeout_s: float, sensor_timeout_s: float,
+                 plausibility=None):
         self.limits = limits
+        self.plausibility = plausibility
+        self.implausible: dict = {}
         self.mru_watchdog = InputWatchdog(mru_timeout_s)
         self.sensor_watchdog = InputWatchdog(sensor_timeout_s)
         self.mru_flags = 0
@@ -111,6 +118,8 @@ class SafetyMonitor:
             self.rejected['mru'] += 1
         self.mru = sample
         self.mru_watchdog.feed(now_s)
+        if self.plausibility is not None:
+            self.plausibility.on_mru(sample, now_s)
         return self.mru_flags
 
     def on_winch(self, sample: dict, now_s: float) -> int:
@@ -119,6 +128,8 @@ class SafetyMonitor:
             self.rejected['winch'] += 1
         self.winch = sample
         self.sensor_watchdog.feed(now_s)
+        if self.plausibility is not None:
+            self.plausibility.on_winch(sample, now_s)
         return self.winch_flags
 
     def on_estop(self, active: bool) -> None:
@@ -132,4 +143,8 @@ class SafetyMonitor:
             flags |= FAULT_SENSOR_TIMEOUT
         if self.estop_active:
             flags |= FAULT_ESTOP
+        if self.plausibility is not None:
+            self.implausible = self.plausibility.check(now_s)
+            if self.implausible:
+                flags |= FAULT_INVALID_STATUS
         return flags

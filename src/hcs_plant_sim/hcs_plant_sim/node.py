@@ -74,6 +74,9 @@ PARAMS = [
     param('deck_range_rate_hz', 'double', 'boom-tip range sensor (DECK_RANGE) frame rate; 0 = not fitted',
           min=0.0, max=1000.0),
     param('deck_range_noise_mps', 'double', 'range-rate noise (std)', min=0.0, max=1.0),
+    param('deck_range_dropout_at_s', 'double',
+          'test hook: the range sensor sends no DECK_RANGE from this sim time (< 0 = never)', min=-1.0),
+    param('deck_range_dropout_s', 'double', 'test hook: for this long', min=0.0, max=1.0e6),
     param('pressure_noise_pa', 'double', 'load pressure noise (std)', min=0.0, max=1.0e7),
     param('fault_inject_nan_at_s', 'double', 'test hook: make the state NaN at this sim time (< 0 = off)',
           min=-1.0),
@@ -177,7 +180,10 @@ class PlantSimNode(Node):
         s = {k: float(v[0]) for k, v in sens.items()}
         # the range before the winch frames: WINCH_RELVEL triggers the driver's sample,
         # which carries the newest DECK_RANGE
-        frames = self.mru.frames(t, s) + self.deck_range.frames(t, s) + self.winch.frames(t, s)
+        d0 = self.params['deck_range_dropout_at_s']
+        dropout = 0.0 <= d0 <= t < d0 + self.params['deck_range_dropout_s']
+        deck = [] if dropout else self.deck_range.frames(t, s)
+        frames = self.mru.frames(t, s) + deck + self.winch.frames(t, s)
         frames += self.servo.status_frames(t, s['spool_position'], bool(sens['brake_engaged'][0]))
         frames += self.panel.frames(t)
         # one write for the instant's frames (in this order) instead of one per frame

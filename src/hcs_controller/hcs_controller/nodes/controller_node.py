@@ -75,6 +75,7 @@ from hcs_controller.actuator import ActuatorMonitor
 from hcs_controller.law import HeaveControlLaw
 from hcs_controller.modes import ModeMachine
 from hcs_controller.pid import Pid
+from hcs_controller.plausibility import Plausibility
 from hcs_controller.watchdog import Limits, SafetyMonitor
 
 SENSOR_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -137,7 +138,14 @@ class ControllerNode(Node):
         self.law = HeaveControlLaw(law_settings, n=1, base=law_settings)
         mru_to = p['mru_timeout_s'] or p['watchdog_periods'] * self.period_s
         sensor_to = p['sensor_timeout_s'] or p['watchdog_periods'] * self.period_s
-        self.monitor = SafetyMonitor(Limits.from_settings(p), mru_to, sensor_to)
+        # plausibility: in the controller, not the drivers, because judging a frozen value
+        # needs the other sensors (is the vessel heaving?) and the loop's state (is the
+        # winch driven?), which only the controller has; one place for every sensor
+        self.plausibility = Plausibility(p['stuck_time_s'], p['plausibility_moving_mps'],
+                                         p['crosscheck_mps'], p['crosscheck_time_s'])
+        self.monitor = SafetyMonitor(Limits.from_settings(p), mru_to, sensor_to, self.plausibility)
+        self._ff_fallbacks_seen = 0
+        self.ff_fallback_active = False
         self.machine = ModeMachine()
         self.trigger = p['trigger']
         self.realtime_priority = p['realtime_priority']
@@ -347,6 +355,14 @@ class ControllerNode(Node):
             self.sanitised += 1
             u = 0.0 if not math.isfinite(u) else max(-limit, min(limit, u))
         self.last_output = u
+        self.plausibility.set_driven(bool(self.law.brake_release[0]))
+        # the feedforward fell back from the range sensor to the MRU in this step: WARN on
+        # /diagnostics while it lasts (at once on the change, both ways)
+        fell_back = self.law.ff.fallbacks != self._ff_fallbacks_seen
+        self._ff_fallbacks_seen = self.law.ff.fallbacks
+        if fell_back != self.ff_fallback_active:
+            self.ff_fallback_active = fell_back
+            self.diag.publish_now()
         self.steps += 1
         stamp = self.get_clock().now().to_msg()
         cmd = ServoCommand()
@@ -521,7 +537,7 @@ class ControllerNode(Node):
         flags = self.machine.flags
         if mode in (Mode.FAULT, Mode.STOP):
             level = ERROR
-        elif mode == Mode.HOLD or flags or \
+        elif mode == Mode.HOLD or flags or self.ff_fallback_active or \
                 self.now_s() - self.last_rollback_s < self.params['gain_watch_window_s']:
             level = WARN
         else:
@@ -541,6 +557,10 @@ class ControllerNode(Node):
             'feedforward_enabled': self.law.feedforward_enabled,
             'feedforward_source': self.law.ff.source,
             'feedforward_fallbacks_to_mru': self.law.ff.fallbacks,
+            'feedforward_fallback_active': self.ff_fallback_active,
+            'implausible': '; '.join(self.monitor.implausible.values()) or 'none',
+            'implausible_trips': self.plausibility.trips,
+            'crosscheck_residual_mps': self.plausibility.cross_residual_mps,
             'open_loop': self.law.open_loop,
             'output': self.last_output,
             'stopping': bool(self.law.stopping[0]),
@@ -575,6 +595,10 @@ class ControllerNode(Node):
             **parameter_counters(self),
         }
         msg = f'{mode.name}' + (f': {values["faults"]}' if flags else '')
+        if self.ff_fallback_active:
+            msg += '; feedforward on the MRU (range sensor not valid)'
+        if self.monitor.implausible:
+            msg += '; implausible: ' + ', '.join(self.monitor.implausible)
         return [diag_status('controller', level, msg, values, hardware_id='hcs_controller')]
 
 
