@@ -179,3 +179,29 @@ def test_modes_watchdog_and_estop(ros):
     finally:
         stop.set()
         th.join(5)
+
+
+def test_setpoint_and_limit_changes_are_rate_limited(ros):
+    """A setpoint or limit change is refused (counted, with the reason) when it comes within
+    change_min_interval_s of the previous one of that key, or moves the setpoint by more
+    than setpoint_change_max_mps; outside the table's range (+-1.5 m/s) it is refused too."""
+    _, node, peer = ros
+    client = peer.create_client(SetParametersAtomically, '/controller/set_parameters_atomically')
+    target0 = node.law.ramp.target_mps
+    limited0 = node.changes_rate_limited
+    res = set_gains(peer, client, setpoint_mps=target0 - 0.2)
+    assert res.successful, res.reason
+    assert node.law.ramp.target_mps == pytest.approx(target0 - 0.2)
+    res = set_gains(peer, client, setpoint_mps=target0 - 0.3)          # at once again
+    assert not res.successful and 'rate-limited' in res.reason
+    time.sleep(node.params['change_min_interval_s'] + 0.1)  # the interval under test, not a wait for a condition
+    res = set_gains(peer, client, setpoint_mps=target0 - 0.2 + 0.9)    # a jump of 0.9 m/s
+    assert not res.successful and 'setpoint_change_max_mps' in res.reason
+    res = set_gains(peer, client, setpoint_mps=-3.0)                   # outside the table's range
+    assert not res.successful
+    res = set_gains(peer, client, max_output_step=0.5)                 # the slack limit: <= 0.02
+    assert not res.successful
+    assert node.law.ramp.target_mps == pytest.approx(target0 - 0.2)
+    assert node.changes_rate_limited == limited0 + 2
+    time.sleep(node.params['change_min_interval_s'] + 0.1)
+    assert set_gains(peer, client, setpoint_mps=target0).successful

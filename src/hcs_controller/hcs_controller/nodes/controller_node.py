@@ -454,6 +454,8 @@ class ControllerNode(Node):
         if any(prm.name in S.GAIN_KEYS for prm in params):
             self.gain_updates_rejected += 1
             self.last_gain_change = f'REJECTED: {reason} (active gains kept)'
+        if 'rate-limited' in reason or 'setpoint_change_max_mps' in reason:
+            self.changes_rate_limited += 1
         self.diag.publish_now()
 
     def _check_gain_set(self, params) -> str | None:
@@ -466,12 +468,10 @@ class ControllerNode(Node):
                 last = self._last_change_s.get(prm.name)
                 if prm.name in RATE_LIMITED and last is not None \
                         and now - last < self.params['change_min_interval_s']:
-                    self.changes_rate_limited += 1
                     return (f'{prm.name}: rate-limited, changed {now - last:.2f} s ago (at most one '
                             f'change per change_min_interval_s = {self.params["change_min_interval_s"]:g} s)')
                 if prm.name == 'setpoint_mps' and \
                         abs(float(prm.value) - self.law.ramp.target_mps) > self.params['setpoint_change_max_mps']:
-                    self.changes_rate_limited += 1
                     return (f'setpoint_mps: a change of {float(prm.value) - self.law.ramp.target_mps:+g} m/s '
                             f'exceeds setpoint_change_max_mps = {self.params["setpoint_change_max_mps"]:g}')
         gains = {k: float(v) for k, v in zip(S.GAIN_KEYS, self.law.gains)}
