@@ -36,6 +36,7 @@ class Session:
         self.event = asyncio.Event()
         self.wake_pending = False
         self.no_sub_since = time.monotonic()
+        self.closing = False
 
     def offer(self, frame: bytes) -> None:
         """Any thread: queue a frame (the oldest goes when full, counted); wake the sender."""
@@ -176,7 +177,10 @@ class LiveServer:
     async def _idle_watch(self, s: Session):
         while True:
             await asyncio.sleep(min(0.5, self.idle_timeout_s / 4))
+            if s.closing:
+                return
             if not s.subs and time.monotonic() - s.no_sub_since > self.idle_timeout_s:
+                s.closing = True
                 self.counts['clients_dropped_idle'] += 1
                 await s.ws.close(1008, f'no subscription for {self.idle_timeout_s:g} s')
                 return
@@ -199,6 +203,7 @@ class LiveServer:
                 try:
                     op, items = fp.parse_client(frame)
                 except fp.ProtocolError as exc:
+                    s.closing = True
                     self.counts['clients_dropped_garbage'] += 1
                     self.last_garbage = str(exc)[:200]
                     await ws.send(fp.status(fp.STATUS_ERROR, f'closing: {exc}'))

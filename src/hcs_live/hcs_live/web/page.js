@@ -24,6 +24,7 @@ function apply(doc) {
     $('mode').className = l.mode;
     const f = $('faults');
     f.innerHTML = '';
+    f.className = l.faults.length ? '' : 'none';
     for (const name of (l.faults.length ? l.faults : ['none'])) {
       const li = document.createElement('li'); li.textContent = name; f.appendChild(li);
     }
@@ -49,8 +50,8 @@ function draw() {
   const x = (t) => (t - tStart) / windowS * W, y = (v) => H / 2 - v / lim * (H / 2);
   g.fillStyle = '#99a'; g.font = '11px sans-serif';
   g.fillText('+' + lim.toFixed(2), 4, 12); g.fillText('-' + lim.toFixed(2), 4, H - 4);
-  for (const [k, color] of [[2, '#f0a030'], [1, '#40a0ff']]) {
-    g.strokeStyle = color; g.lineWidth = 2; g.beginPath();
+  for (const [k, color, width] of [[1, '#40a0ff', 2], [2, '#f0a030', 1.5]]) {
+    g.strokeStyle = color; g.lineWidth = width; g.beginPath();
     let pen = false;
     for (const s of samples) {
       if (s[k] === null) { pen = false; continue; }
