@@ -72,9 +72,9 @@ class Rig(DeviceRig):
             # a controller that has just (re)started can lose the first answer (its
             # response writer not yet matched to this client): ask again, as an operator would
             try:
-                self.probe.set_mode(mode, timeout_s=3.0)
+                return self.probe.set_mode(mode, timeout_s=3.0)
             except TimeoutError:
-                pass
+                return None
 
         def ready():
             m = self.mode()
@@ -83,7 +83,9 @@ class Rig(DeviceRig):
             if self.mode() in ('IDLE', ''):
                 request('ARMED')
             if self.mode() == 'ARMED':
-                request('COMPENSATING')
+                r = request('COMPENSATING')
+                if r is not None and not r.success and 'RESET' in r.message:
+                    request('RESET')   # the servo driver latched a trip (issue 12)
             return self.mode() == 'COMPENSATING'
         deadline = time.monotonic() + 60.0
         while True:  # a stall of this loaded machine may HOLD the loop on the way: retry
@@ -278,11 +280,12 @@ def test_estop_frame_latches_stop(rig):
 def test_bus_error_reconnects_and_the_controller_holds(rig):
     """The CAN server dies (every driver loses its bus) and comes back on the same
     port: the drivers reconnect without restarting, the controller went to HOLD on
-    the input timeout and stays there, so the first SERVO_CMD frames after the
-    reconnect carry spool 0 in HOLD; re-arming works."""
+    the input timeout, then to STOP when the E-stop panel's heartbeat was lost
+    (estop_timeout_s), and stays there, so the first SERVO_CMD frames after the
+    reconnect carry spool 0 in a safe mode; RESET and re-arming work."""
     rig.compensate()
     port = rig.stop_can_server()
-    Probe.wait(lambda: rig.mode() == 'HOLD', 10.0, 'HOLD after the bus died')
+    Probe.wait(lambda: rig.mode() in ('HOLD', 'STOP'), 10.0, 'HOLD after the bus died')
     for node in DRIVERS:
         Probe.wait(lambda: rig.probe.diag(f'{node}: CAN').get('connected') == 'False', 15.0,
                    f'{node} reporting the bus down')
@@ -296,7 +299,7 @@ def test_bus_error_reconnects_and_the_controller_holds(rig):
     assert hit is not None, 'no SERVO_CMD after reconnect'
     assert hit[1].signals['Servo_SpoolCommand'] == 0.0 and hit[1].signals['Servo_Mode'] in SAFE
     time.sleep(0.3)
-    assert rig.mode() == 'HOLD'
+    assert rig.mode() == 'STOP'      # the panel was silent: latched until RESET
     rig.compensate()
     rig.alive_or_fail()
 

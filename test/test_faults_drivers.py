@@ -57,6 +57,24 @@ def newest(store, since):
     return [m for t, m in list(store) if t >= since]
 
 
+def reset_and_resume(rig, spool: float, timeout_s: float = 15.0):
+    """As the controller after a RESET: a command carrying the new reset_count (clears
+    the servo driver's latched trip once its cause is gone), ARMED (takes the authority
+    back), then COMPENSATING at `spool` until it is on the bus."""
+    t0 = time.monotonic()
+    deadline = t0 + timeout_s
+    while time.monotonic() < deadline:
+        rig.probe.publish_command(0.0, 'IDLE', reset=True)
+        rig.probe.publish_command(0.0, 'ARMED')
+        for _ in range(10):
+            rig.probe.publish_command(spool, 'COMPENSATING')
+            time.sleep(0.01)
+        if rig.recorder.wait_for(lambda d: abs(d.signals['Servo_SpoolCommand'] - spool) < 1e-3,
+                                 0.2, since=t0) is not None:
+            return
+    raise AssertionError(f'SERVO_CMD {spool} never seen after RESET')
+
+
 def test_frames_become_messages(rig):
     rig.devices.set('WINCH_RELVEL', RelVel_Velocity=-0.25)
     rig.devices.set('WINCH_ENCODER', Enc_RopeLength=55.5, Enc_RopeSpeed=0.4)
@@ -218,6 +236,7 @@ def test_estop_frame_overrides_the_commands_in_the_servo_driver(rig):
         while not stop.is_set():
             rig.probe.publish_command(0.6, 'COMPENSATING')
             time.sleep(0.01)
+    reset_and_resume(rig, 0.6)   # the previous case left the watchdog latched
     th = threading.Thread(target=controller_stand_in, daemon=True)
     th.start()
     try:
@@ -236,9 +255,15 @@ def test_estop_frame_overrides_the_commands_in_the_servo_driver(rig):
         assert all(d.signals['Servo_SpoolCommand'] == 0.0 and d.signals['Servo_BrakeRelease'] == 0
                    for _t, d in later)
         rig.devices.set('ESTOP', EStop_Active=0)
+        # released: the E-stop stays latched in the servo driver until a RESET (issue 12)
         t1 = time.monotonic()
-        assert rig.recorder.wait_for(lambda d: abs(d.signals['Servo_SpoolCommand'] - 0.6) < 1e-3,
-                                     BOUND_S * 5, since=t1) is not None
+        time.sleep(0.3)
+        later = rig.recorder.since(t1)
+        assert later and all(d.signals['Servo_SpoolCommand'] == 0.0
+                             and d.signals['Servo_BrakeRelease'] == 0 for _t, d in later)
+        stop.set()
+        th.join(2.0)
+        reset_and_resume(rig, 0.6)
     finally:
         rig.devices.set('ESTOP', EStop_Active=0)
         stop.set()
@@ -262,9 +287,8 @@ def test_bus_error_reconnect(rig):
     Probe.wait(lambda: [m for m in newest(rig.probe.winch, t0) if m.valid], 15.0,
                'WinchState after reconnect')
     Probe.wait(lambda: newest(rig.probe.mru, t0), 15.0, 'MruMotion after reconnect')
-    rig.probe.publish_command(0.3, 'COMPENSATING')
-    assert rig.recorder.wait_for(lambda d: abs(d.signals['Servo_SpoolCommand'] - 0.3) < 1e-3,
-                                 BOUND_S * 5, since=t0) is not None
+    # the outage silenced the E-stop panel and tripped the watchdog: latched until RESET
+    reset_and_resume(rig, 0.3)
     rig.alive_or_fail()
 
 
