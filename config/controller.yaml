@@ -46,6 +46,22 @@ controller:
     spool_hoist_speed_mps: 2.01    # rope speed at full spool hoisting / paying out (valve_gain.py; config/plant.yaml
     spool_payout_speed_mps: 2.97   # sizing, 30 t at 300 bar: p_s - p_L vs p_s + p_L - p_bv across the orifice)
     open_loop: false               # true = the uncompensated baseline (demo --no-compensation)
+    # --- measurement (estimator.py, issue 14). 'direct' = the relative-velocity sensor, which only
+    # the paper's rig has; at sea use 'estimator' (MRU + rope encoder + boom-tip range sensor).
+    # The estimator's figures against truth: ./scripts/bench.sh control (sensors section)
+    measurement_source: direct
+    prediction_horizon_s: 0.03     # 5 ms control period + ~10 ms valve lag (80 Hz, zeta 0.7) + 10 ms MRU latency and filter + margin
+    estimator_range_noise_m: 0.005 # the range sensor's 3 mm (config/sensors.yaml) with margin
+    estimator_deck_jerk_psd: 0.2   # with tau_a 5 s: the lowest tip-to-deck rate error on the plant core (jonswap_ss4, realistic sensors, open loop: 3.0 cm/s RMS; 0.5 / 1 s: 2.9-3.8)
+    estimator_deck_velocity_tc_s: 10.0
+    estimator_deck_accel_tc_s: 5.0
+    estimator_mru_velocity_noise_mps: 0.02
+    estimator_gate_nis: 16.0       # chi2 1 dof: P(> 16) = 6e-5 for a consistent filter
+    estimator_diverged_nis: 9.0
+    estimator_input_timeout_s: 0.5
+    estimator_rope_stiffness_n: 1.1e+8   # config/plant.yaml rope.axial_stiffness_n (48 mm wire rope)
+    estimator_payload_mass_kg: 30000.0   # the load (paper Table 1); on a crane: the load cell's reading
+    estimator_rope_damping_time_s: 0.006 # config/plant.yaml rope.damping_time_s
     # --- ROS shell
     loop_rate_hz: 200.0
     trigger: measurement

@@ -64,3 +64,4 @@ plant_overrides:
     accumulator_precharge_pa: 5.0e+6
     accumulator_initial_pa: 8.0e+6
     balance_valve_pressure_pa: 2.0e+5
+sensors: bench                  # config/sensors.yaml: the rig keeps its payload-to-platform relative-velocity sensor

@@ -16,3 +16,4 @@ controller_timeline:
   - {t_s: 0.0, mode: ARMED}
   - {t_s: 2.0, mode: COMPENSATING}
   - {t_s: 150.0, mode: HOLD}
+sensors: realistic              # config/sensors.yaml: MRU, encoder, pressure, boom-tip range; no relative-velocity sensor at sea

@@ -20,3 +20,4 @@ setpoint_mps: 0.0
 setpoint_ramp_mps2: 0.1
 controller_timeline:
   - {t_s: 0.0, mode: IDLE}
+sensors: realistic              # config/sensors.yaml: MRU, encoder, pressure, boom-tip range; no relative-velocity sensor at sea

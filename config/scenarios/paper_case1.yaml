@@ -20,3 +20,4 @@ setpoint_ramp_mps2: 0.15
 controller_timeline:
   - {t_s: 0.0, mode: ARMED}
   - {t_s: 2.0, mode: COMPENSATING}
+sensors: realistic              # config/sensors.yaml: MRU, encoder, pressure, boom-tip range; no relative-velocity sensor at sea

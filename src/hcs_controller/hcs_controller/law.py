@@ -56,6 +56,7 @@ import math
 import numpy as np
 from hcs_common.modes import MODES, SAFE_MODE_NAMES
 
+from hcs_controller.estimator import MotionEstimator
 from hcs_controller.feedforward import Feedforward, crane_tip_vz_mps
 from hcs_controller.pid import Pid
 from hcs_controller.settings import merge_law_settings, settings_from_yaml  # noqa: F401 (re-export)
@@ -101,6 +102,19 @@ class HeaveControlLaw:
         self.output_limit = float(s['output_limit'])
         self.max_output_step = float(s['max_output_step'])
         self.stop = StopRamp(s['stop_deceleration_mps2'], s['rope_speed_gain_mps'])
+        self.measurement_source = s['measurement_source']
+        self.estimator = None
+        if self.measurement_source == 'estimator':
+            self.estimator = MotionEstimator(
+                self.n, range_noise_m=s['estimator_range_noise_m'], deck_jerk_psd=s['estimator_deck_jerk_psd'],
+                deck_velocity_tc_s=s['estimator_deck_velocity_tc_s'],
+                deck_accel_tc_s=s['estimator_deck_accel_tc_s'],
+                mru_velocity_noise_mps=s['estimator_mru_velocity_noise_mps'], gate_nis=s['estimator_gate_nis'],
+                diverged_nis=s['estimator_diverged_nis'], input_timeout_s=s['estimator_input_timeout_s'],
+                lever_x_m=s['ff_lever_arm_x_m'], lever_y_m=s['ff_lever_arm_y_m'],
+                horizon_s=s['prediction_horizon_s'], rope_stiffness_n=s['estimator_rope_stiffness_n'],
+                payload_mass_kg=s['estimator_payload_mass_kg'],
+                rope_damping_time_s=s['estimator_rope_damping_time_s'])
         self._limit_cache = None
         self.reset()
 
@@ -153,6 +167,8 @@ class HeaveControlLaw:
         self.pid.reset()
         self.ramp.reset(0.0)
         self.ff.reset()
+        if self.estimator is not None:
+            self.estimator.reset()
         self.compensating = False
         self.stopping = np.zeros(self.n, dtype=bool)
         self.mode = 'IDLE'
@@ -204,6 +220,8 @@ class HeaveControlLaw:
         if not math.isfinite(dt) or dt < 0:
             raise ValueError(f'dt_s must be finite and >= 0, got {dt_s}')
         self.mode = mode
+        if self.measurement_source != 'direct':
+            sensors = self._measured(sensors, dt)
         y = self._vec(sensors['relative_velocity_mps'])
         self.measurement = y.copy()
 
@@ -281,6 +299,23 @@ class HeaveControlLaw:
             'ff': u_ff_s,
         }
         return self._send(u, spool_lo, spool_hi, ok)
+
+    def _measured(self, sensors: dict, dt: float) -> dict:
+        """The sensors with the relative velocity (and the tip-to-deck rate the deck_range
+        feedforward uses) replaced per `measurement_source`: 'kinematic' = range rate - rope
+        speed; 'estimator' = the estimator's (NaN where it is invalid: the law then outputs
+        0 and flags `nonfinite`), its rate predicted `prediction_horizon_s` ahead."""
+        s = dict(sensors)
+        if self.estimator is None:
+            rate = np.asarray(sensors.get('tip_deck_rate_mps', np.nan), dtype=float)
+            s['relative_velocity_mps'] = rate - np.asarray(sensors.get('rope_speed_mps', np.nan), dtype=float)
+            return s
+        e = self.estimator
+        if dt > 0:
+            e.step(sensors, dt)
+        s['relative_velocity_mps'] = np.where(e.valid, e.relative_velocity_mps, np.nan)
+        s['tip_deck_rate_mps'] = np.where(e.valid, e.tip_deck_rate_predicted_mps, np.nan)
+        return s
 
     def _send(self, u: np.ndarray, spool_lo, spool_hi, ok=None) -> np.ndarray:
         """The spool command for u (valve map; clipped to the spool bounds against

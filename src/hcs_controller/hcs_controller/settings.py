@@ -18,6 +18,7 @@ from hcs_common.executors import EXECUTOR
 from hcs_controller.feedforward import SOURCES as FF_SOURCES
 from hcs_controller.gain_limits import ACCEPTED as ACCEPTED_GAINS
 from hcs_controller.pid import ANTIWINDUP_STRATEGIES, DERIVATIVE_SOURCES
+MEASUREMENT_SOURCES = ('direct', 'kinematic', 'estimator')
 
 NODE_NAME = 'controller'
 TRIGGERS = ('measurement', 'timer')  # the loop timing of nodes/controller_node.py
@@ -104,6 +105,43 @@ SETTINGS: tuple[Field, ...] = (
             'make it larger than hoisting); 0 = rope_speed_gain_mps [m/s]', 0.0, 20.0),
     setting('open_loop', 'bool',
             'uncompensated baseline: in COMPENSATING pay out at setpoint/K open loop, no feedback'),
+    # --- measurement (estimator.py): the relative velocity and the tip-to-deck rate the law uses
+    setting('measurement_source', 'string',
+            "'direct': the relative-velocity sensor (the paper's rig); 'kinematic': the raw range rate "
+            "minus the encoder's rope speed; 'estimator': the Kalman filter of estimator.py on the MRU, "
+            "the encoder and the range sensor (its tip-to-deck rate also feeds the feedforward)",
+            choices=MEASUREMENT_SOURCES),
+    setting('prediction_horizon_s', 'double',
+            'with the estimator: the feedforward uses the tip-to-deck rate predicted this far ahead '
+            '(the loop delay + the valve lag + the MRU latency); 0 = none [s]', 0.0, 0.5),
+    setting('estimator_range_noise_m', 'double', 'range sensor noise the filter assumes (R = this^2) [m]',
+            0.0, 1.0, min_exclusive=True),
+    setting('estimator_deck_jerk_psd', 'double',
+            'process noise: spectral density of the deck acceleration\'s driving noise [m^2/s^5]',
+            0.0, 100.0, min_exclusive=True),
+    setting('estimator_deck_velocity_tc_s', 'double',
+            'the deck velocity decays to 0 with this time constant without range (degrades to the '
+            'crane tip alone) [s]', 0.0, 1000.0, min_exclusive=True),
+    setting('estimator_deck_accel_tc_s', 'double', 'correlation time of the deck acceleration (Singer) [s]',
+            0.0, 100.0, min_exclusive=True),
+    setting('estimator_mru_velocity_noise_mps', 'double', 'MRU tip-velocity noise the filter assumes [m/s]',
+            0.0, 1.0),
+    setting('estimator_gate_nis', 'double',
+            'a range sample with normalised innovation squared above this is an outlier (chi2, 1 dof)',
+            0.0, 1000.0, min_exclusive=True),
+    setting('estimator_diverged_nis', 'double',
+            'moving mean NIS above this: the filter diverged (invalid, restarts) (chi2 mean 1)',
+            0.0, 1000.0, min_exclusive=True),
+    setting('estimator_rope_stiffness_n', 'double',
+            "the rope's axial stiffness EA of the estimator's rope model (w0^2 = EA / (L m)); 0 = no "
+            'model (payload velocity = rope speed) [N]', 0.0, 1e10),
+    setting('estimator_payload_mass_kg', 'double', "the payload mass of the rope model [kg]", 0.0, 1e6,
+            min_exclusive=True),
+    setting('estimator_rope_damping_time_s', 'double',
+            "the rope's Kelvin-Voigt damping time of the rope model (c = eta EA / L) [s]", 0.0, 1.0),
+    setting('estimator_input_timeout_s', 'double',
+            'MRU or encoder gone this long: invalid (HOLD); the range: degraded [s]', 0.0, 10.0,
+            min_exclusive=True),
     # --- ROS shell only
     setting('loop_rate_hz', 'double', 'control loop rate on the steady clock [Hz]', 10.0, 2000.0, scope='node'),
     setting('trigger', 'string',

@@ -12,6 +12,15 @@ Samples are taken after each control step: arrays (N, T) of the truth fields, pl
 `setpoint_mps` (the scenario set point while COMPENSATING, else 0), `measurement_mps`
 (the sensor's relative velocity the law saw), `output` (the command sent) and
 `compensating`; `t_s` (T,) are the sample times.
+
+Sensor errors (`sensor_profile`, sensor_models.py, config/sensors.yaml): the law is handed
+the measured sensors, not the plant's exact values. None = ideal (every caller that
+predates the sensor models: GA objective, tests of the law); 'scenario' = the profile the
+scenario names (`sensors:` key); or a profile name or dict. The errors are seeded with
+`sensor_seed` (default: the plant seeds), the same for every law run on the same seeds.
+`measurement_mps` is then the measured relative velocity (NaN at sea: no such sensor),
+and `estimate_mps` what the law used as its measurement (`law.measurement`, e.g. the
+state estimator's estimate; = measurement_mps for a law without one).
 """
 from __future__ import annotations
 
@@ -33,6 +42,8 @@ class ClosedLoopResult:
     output: np.ndarray
     compensating: np.ndarray
     modes: list = field(default_factory=list)
+    estimate_mps: np.ndarray | None = None
+    sensor_profile: str = 'ideal'
 
     def __getattr__(self, name):
         # truth fields as attributes: result.relative_velocity_mps etc.
@@ -50,7 +61,7 @@ class ClosedLoopResult:
 def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
                     control_dt_s: float = 0.005, seed=0, params=None,
                     max_step_s: float | None = None, plant: BatchPlant | None = None,
-                    record=TRUTH_KEYS) -> ClosedLoopResult:
+                    record=TRUTH_KEYS, sensor_profile=None, sensor_seed=None) -> ClosedLoopResult:
     """Run `law` on N plants of `scenario` for duration_s (default scenario.duration_s).
 
     max_step_s: physics step (default: the control period, at most plant.DEFAULT_MAX_STEP_S).
@@ -63,6 +74,16 @@ def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
     else:
         plant.reset()
     law.reset()
+    models = None
+    profile_name = 'ideal'
+    if sensor_profile is not None:
+        from hcs_plant_sim.sensor_models import SensorModels
+        prof = scenario.sensors if sensor_profile == 'scenario' else sensor_profile
+        profile_name = prof if isinstance(prof, str) else 'custom'
+        models = SensorModels(prof, n, control_dt_s, plant.seeds if sensor_seed is None else sensor_seed,
+                              plant.params['winch']['drum_radius_m'])
+        if models.ideal:
+            models = None
     keys = tuple(record)
     unknown = [k for k in keys if k not in TRUTH_NEEDS]
     if unknown:
@@ -81,6 +102,7 @@ def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
                                                 (s_p, 'p'), (s_x, 'xs')) if buf is not None]
     sp_buf = np.empty((steps, n))
     meas_buf = np.empty((steps, n))
+    est_buf = np.empty((steps, n))
     out_buf = np.empty((steps, n))
     comp_buf = np.empty(steps, dtype=bool)
     t = np.empty(steps)
@@ -102,8 +124,11 @@ def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
             plant.set_brake(mode not in _BRAKE_RELEASED)
             brake_mode = mode
         sens = plant.sensors()
+        if models is not None:
+            sens = models.apply(sens)
         cmd = law.step(sens, control_dt_s, mode)
         meas_buf[i] = sens['relative_velocity_mps']
+        est_buf[i] = getattr(law, 'measurement', sens['relative_velocity_mps'])
         out_buf[i] = cmd
         plant.step(cmd, control_dt_s)
         for buf, name in recorders:
@@ -115,4 +140,5 @@ def run_closed_loop(scenario, law, n: int, duration_s: float | None = None,
     comp_nt = np.broadcast_to(comp_buf[None, :], (n, steps)).copy()
     return ClosedLoopResult(t_s=t, truth=truth, setpoint_mps=sp_buf.T.copy(),
                             measurement_mps=meas_buf.T.copy(), output=out_buf.T.copy(),
-                            compensating=comp_nt, modes=modes)
+                            compensating=comp_nt, modes=modes, estimate_mps=est_buf.T.copy(),
+                            sensor_profile=profile_name)

@@ -23,6 +23,8 @@ Schema (units in the key names; unknown keys are errors):
       - {t_s: 0.0, mode: ARMED}    # mode: IDLE | ARMED | COMPENSATING | HOLD
     vessels:                       # optional RAO overrides: {crane|target: {dof: {gain, ...}}}
     plant_overrides:               # optional partial plant.yaml mapping (e.g. the bench rig)
+    sensors: str                   # optional sensor-error profile of config/sensors.yaml
+                                   # (ideal | realistic | bench; default ideal)
 """
 from __future__ import annotations
 
@@ -81,6 +83,7 @@ SCENARIO_SCHEMA = Schema({
     'vessels': Schema({'crane': _VESSEL_OVERRIDE, 'target': _VESSEL_OVERRIDE}, optional=True),
     'plant_overrides': Field(dict, default=None),
     'sea': Field(dict),
+    'sensors': Field(str, default='ideal'),
 })
 
 TIMELINE_ENTRY = Schema({'t_s': non_negative(), 'mode': Field(str, choices=TIMELINE_MODES)})
@@ -102,6 +105,7 @@ class Scenario:
     vessels: dict = field(default_factory=dict)
     plant_overrides: dict | None = None
     source: str = '<memory>'
+    sensors: str = 'ideal'
 
     def mode_at(self, t_s: float) -> str:
         """Mode of the controller timeline at time t_s (last entry with t_s <= t)."""
@@ -153,12 +157,18 @@ def validate_scenario(data: dict, source, expected_name: str | None = None) -> S
         # validated against the plant schema now (errors name the scenario file)
         from hcs_plant_sim.params import load_plant_params, merge_overrides
         merge_overrides(load_plant_params(), po, source)
+    from hcs_plant_sim.sensor_models import profile_names
+    names = profile_names()
+    if d['sensors'] not in names:
+        raise ConfigError(source, 'sensors', f"unknown sensor profile {d['sensors']!r} "
+                          f"(config/sensors.yaml has: {', '.join(names)})")
     return Scenario(name=d['name'], description=d['description'], duration_s=d['duration_s'],
                     seed=d['seed'], sea=sea, payload_mass_kg=d['payload_mass_kg'],
                     initial_rope_length_m=d['initial_rope_length_m'],
                     deck_clearance_m=d['deck_clearance_m'], setpoint_mps=d['setpoint_mps'],
                     setpoint_ramp_mps2=d['setpoint_ramp_mps2'], controller_timeline=entries,
-                    vessels=clean, plant_overrides=po, source=str(source))
+                    vessels=clean, plant_overrides=po, source=str(source),
+                    sensors=d['sensors'])
 
 
 def load_scenario(name_or_path) -> Scenario:
