@@ -189,6 +189,7 @@ class ControllerNode(Node):
         self.reset_count = 0
         self.estop_release_after_s = p['estop_release_after_s']
         self._estop_active_s = -math.inf
+        self._estop_release_pending = False
         self.estop_releases_held = 0
 
         self._lock = threading.RLock()
@@ -256,12 +257,14 @@ class ControllerNode(Node):
         now = self.now_s()
         if msg.active:
             self._estop_active_s = now
+            self._estop_release_pending = False
             self.monitor.on_estop(True)
             self._step(now)  # cut the output now, not at the next tick
         elif now - self._estop_active_s >= self.estop_release_after_s:
             self.monitor.on_estop(False)
         else:
-            self.estop_releases_held += 1
+            self.estop_releases_held += 1   # applied by _evaluate once the window is over
+            self._estop_release_pending = True
 
     @_serialised
     def _on_servo_status(self, msg: ServoStatus) -> None:
@@ -318,6 +321,9 @@ class ControllerNode(Node):
     def _evaluate(self, now: float) -> bool:
         """Update the state machine from the active conditions; True on a transition."""
         old = self.machine.mode
+        if self._estop_release_pending and now - self._estop_active_s >= self.estop_release_after_s:
+            self._estop_release_pending = False
+            self.monitor.on_estop(False)
         self.machine.update(self.monitor.active(now) | self._actuator_flags(now))
         if self.machine.mode != old:
             self._log_transition(old, self.machine.mode, self.machine.reason)
