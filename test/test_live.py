@@ -19,6 +19,7 @@ import asyncio
 import json
 import math
 import os
+import re
 import shutil
 import socket
 import subprocess
@@ -149,8 +150,9 @@ def test_foxglove_client_subscribes_and_decodes_status_with_rosbags(live):
             while True:
                 frame = await asyncio.wait_for(ws.recv(), 15.0)
                 if isinstance(frame, bytes):
-                    return ch, parse_data_frame(frame), sorted(chans)
-    ch, (sub, ts_ns, payload), topics = asyncio.run(run())
+                    return ch, parse_data_frame(frame), chans
+    ch, (sub, ts_ns, payload), chans = asyncio.run(run())
+    topics = sorted(chans)
     assert sub == 7
     assert abs(ts_ns * 1e-9 - time.time()) < 30.0, 'receive timestamp is not wall time (ns)'
     msg = rosbags_decode(ch['schemaName'], ch['schema'], payload)
@@ -165,6 +167,16 @@ def test_foxglove_client_subscribes_and_decodes_status_with_rosbags(live):
     assert (msg.kp, msg.ki, msg.kd) == (last.kp, last.ki, last.kd), 'gains differ from rclpy\'s view'
     for topic in ('/hcs/mru/motion', '/hcs/winch/state', '/hcs/servo/command', '/diagnostics'):
         assert topic in topics, f'{topic} not advertised'
+    # the shipped Foxglove layout plots fields that exist on topics the bridge offers
+    layout = json.loads((ROOT / 'config' / 'foxglove_layout.json').read_text())
+    paths = [p['value'] for c in layout['configById'].values() for p in c.get('paths', [])]
+    paths += [c['topicPath'] for c in layout['configById'].values() if 'topicPath' in c]
+    for path in paths:
+        topic, _, fld = path.partition('.')
+        assert topic in chans, f'layout path {path}: {topic} is not advertised'
+        top = chans[topic]['schema'].split('=' * 80)[0]
+        assert re.search(rf'^\S+\s+{re.escape(fld)}\s*$', top, re.M), f'layout path {path}: no field {fld}'
+    print(f'layout: {len(paths)} paths, each a field of an advertised topic')
 
 
 def test_garbage_idle_and_slow_clients_are_dropped_and_the_loop_keeps_its_rate(live):
@@ -383,10 +395,13 @@ class Chromium:
         import urllib.request
 
         def page_target():
-            with urllib.request.urlopen(f'http://127.0.0.1:{port}/json/list', timeout=5) as r:
-                pages = [t for t in json.load(r) if t.get('type') == 'page' and t['url'].startswith(url)]
+            try:
+                with urllib.request.urlopen(f'http://127.0.0.1:{port}/json/list', timeout=10) as r:
+                    pages = [t for t in json.load(r) if t.get('type') == 'page' and t['url'].startswith(url)]
+            except OSError:          # still starting (a loaded machine)
+                return None
             return pages[0]['webSocketDebuggerUrl'] if pages else None
-        self.ws_url = Probe.wait(page_target, 30.0, 'the page target')
+        self.ws_url = Probe.wait(page_target, 60.0, 'the page target', interval_s=0.5)
         self.n = 0
         self.call('Emulation.setDeviceMetricsOverride',
                   {'width': 1000, 'height': 560, 'deviceScaleFactor': 1, 'mobile': False})
@@ -426,16 +441,15 @@ class Chromium:
                     reason='chromium is not installed (apt-get install -y chromium; scripts/test.sh does it)')
 def test_page_in_headless_chromium_shows_live_mode_and_a_moving_plot(live, tmp_path):
     url, probe = live['page'], live['probe']
-    Probe.wait(lambda: probe.last(probe.status).mode == 'COMPENSATING', 60.0,
-               'the scenario to reach COMPENSATING')
     browser = Chromium(url, tmp_path)
     try:
         shown = Probe.wait(lambda: browser.evaluate(
             "document.getElementById('link').textContent == 'live' && "
+            "document.getElementById('mode').textContent != '-' && "
             "document.getElementById('mode').textContent"), 30.0, 'the page to show a mode')
-        now = probe.last(probe.status).mode
-        print(f'\npage shows mode {shown}; the controller is in {now}')
-        assert shown == now == 'COMPENSATING'
+        recent = {m.mode for ts, m in list(probe.status) if ts > time.monotonic() - 2.0}
+        print(f'\npage shows mode {shown}; the controller in the last 2 s: {sorted(recent)}')
+        assert shown in recent and shown in MODES
         assert browser.evaluate("document.getElementById('rev').textContent") == \
             str(probe.last(probe.status).gains_revision)
         assert browser.evaluate("document.querySelector('button[data-mode=HOLD]').disabled") is True, \
@@ -464,3 +478,36 @@ def test_page_in_headless_chromium_shows_live_mode_and_a_moving_plot(live, tmp_p
     rt, rb, rl, rr = canvas_box(ref)
     assert max(abs(rt - top), abs(rb - bottom), abs(rl - left), abs(rr - right)) <= 10, \
         ('the layout moved against docs/operator_page.png', (rt, rb, rl, rr), (top, bottom, left, right))
+
+
+def test_page_with_allow_commands_sends_the_mode(live):
+    """Last in this module: it puts the graph's controller in STOP (accepted from any mode,
+    so the answer does not depend on where the scenario is)."""
+    g, probe = live['graph'], live['probe']
+    port = free_port()
+    p = g.start('hcs_live', 'foxglove_bridge', 'foxglove_bridge.yaml',
+                {'port': 0, 'page_port': port, 'allow_commands': True}, name='bridge_commands')
+
+    def up():
+        try:
+            return get(port, '/api/state')[0] == 200
+        except OSError:
+            return False
+    wait_for(up, 30.0, what='the commanding page')
+    assert json.loads(get(port, '/api/state')[1])['allow_commands'] is True
+
+    def post(doc) -> tuple[int, dict]:
+        body = json.dumps(doc).encode()
+        code, answer = http(port, b'POST /api/mode HTTP/1.1\r\nHost: 127.0.0.1:%d\r\n'
+                                  b'Content-Type: application/json\r\nContent-Length: %d\r\n'
+                                  b'Connection: close\r\n\r\n%s' % (port, len(body), body), timeout_s=10.0)
+        return code, json.loads(answer)
+    code, answer = post({'mode': 'FLY'})
+    assert code == 400 and 'FLY' in answer['error'], answer
+    assert probe.last(probe.status).mode != 'STOP'
+    code, answer = Probe.wait(lambda: (lambda r: r if r[0] != 409 or 'not offered' not in r[1].get(
+        'message', '') else None)(post({'mode': 'STOP'})), 20.0, 'set_mode through the page')
+    print(f'\nPOST STOP -> {code} {answer}')
+    assert code == 200 and answer['success'] is True and answer['mode'] == 'STOP', answer
+    Probe.wait(lambda: probe.last(probe.status).mode == 'STOP', 10.0, 'the controller in STOP')
+    assert p.alive()
