@@ -48,6 +48,11 @@ running, a raw frame round trip on the same bus: this process sends an ID the DB
 does not use, an echo process (one python-can-remote client, as a driver is) sends
 it straight back.
 
+`--live-client`: the same cases with hcs_live's foxglove_bridge in the graph and a
+Foxglove WebSocket client (its own process, LIVE_CLIENT) subscribed to every topic it
+offers, reading all window long (`live_client`: messages it received); compare with a
+run without the flag (the baseline). Written to runs/bench/loop_live.json.
+
 Writes runs/bench/loop.json and prints a table.
 """
 from __future__ import annotations
@@ -76,6 +81,7 @@ from hcs_drivers.servo_frames import MODE_ENUM
 
 ROOT = repo_root()
 OUT = ROOT / 'runs' / 'bench' / 'loop.json'
+OUT_LIVE = ROOT / 'runs' / 'bench' / 'loop_live.json'
 LOGS = ROOT / 'runs' / 'bench' / 'loop_logs'
 CODES = 1000
 STEP_MPS = 1e-4
@@ -107,6 +113,37 @@ while True:
 # wake-ups later than half a period, i.e. the stalls that alone would make the loop
 # miss a period. On this VM a bare sleeping FIFO process is now and then woken tens of
 # ms late (measured in isolation: max 44 ms in 30 s).
+LIVE_CLIENT = r'''
+import asyncio, json, sys, time
+from websockets.asyncio.client import connect
+url, seconds = sys.argv[1], float(sys.argv[2])
+async def main():
+    n = nbytes = 0
+    async with connect(url, subprotocols=['foxglove.websocket.v1'], max_size=1 << 24) as ws:
+        chans, t_adv = {}, time.monotonic() + 3.0
+        while time.monotonic() < t_adv:
+            try:
+                m = await asyncio.wait_for(ws.recv(), 0.5)
+            except asyncio.TimeoutError:
+                continue
+            if isinstance(m, str) and json.loads(m).get('op') == 'advertise':
+                chans.update({c['id']: c['topic'] for c in json.loads(m)['channels']})
+        await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+            {'id': i, 'channelId': c} for i, c in enumerate(chans)]}))
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            try:
+                m = await asyncio.wait_for(ws.recv(), 1.0)
+            except asyncio.TimeoutError:
+                continue
+            if isinstance(m, bytes):
+                n += 1
+                nbytes += len(m)
+    print(json.dumps({'live_client': {'topics': len(chans), 'messages': n, 'bytes': nbytes,
+                                      'seconds': seconds}}), flush=True)
+asyncio.run(main())
+'''
+
 TIMER = r'''
 import json, os, sys, threading, time
 rate, dur, prio = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
@@ -200,15 +237,19 @@ def wait(pred, timeout_s, what):
 
 
 def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
-            extra_params: dict | None = None) -> dict:
+            extra_params: dict | None = None, live_client: bool = False) -> dict:
     from hcs_sim_tools.probe import Probe  # rclpy only here
     log_dir = LOGS / f'{topology}_{int(rate_hz)}'
     cp = controller_params(rate_hz) | dict(extra_params or {})
     # the controller and the three drivers, no plant (this process plays the devices);
     # the bus, like the devices, on time: at the harness's priority
+    from hcs_sim_tools.graph import free_port
+    live_port = free_port() if live_client else 0
     spec = hcs_graph(topology, plant=False, tuner=False, recorder=False, operator=False,
-                     sim_overrides=False, can_rt_priority=HARNESS_PRIORITY,
-                     overrides={'controller' if topology == 'separate' else 'single_process': cp})
+                     sim_overrides=False, can_rt_priority=HARNESS_PRIORITY, live=live_client,
+                     overrides={'controller' if topology == 'separate' else 'single_process': cp,
+                                **({'foxglove_bridge': {'port': live_port, 'page_enabled': False}}
+                                   if live_client else {})})
     g = start_graph(spec, log_dir, wait=False)
     probe = devices = recorder = rtt_bus = None
     try:
@@ -264,6 +305,11 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
         def fresh_diag(after):
             wait(lambda: probe.diag_times.get('controller', -1.0) > after, 10.0, 'controller diag')
             return probe.diag_int('controller', 'missed_periods', 0), probe.diag_times['controller']
+        live = None
+        if live_client:   # subscribed before the window opens (it waits 3 s for the adverts)
+            live = g.start_python('live_client', ['-c', LIVE_CLIENT, f'ws://127.0.0.1:{live_port}',
+                                                  str(duration_s + 2.0)])
+            time.sleep(4.0)
         missed0, td0 = fresh_diag(time.monotonic())
         timer = g.start_python('timer_baseline', ['-c', TIMER, str(rate_hz), str(duration_s),
                                                   str(HARNESS_PRIORITY)])
@@ -364,6 +410,10 @@ def run_one(topology: str, rate_hz: float, duration_s: float, rtt_s: float,
                      lat=np.array(lat), trig=np.array(triggers),
                      frames=np.array([(t, d.signals['Servo_SpoolCommand']) for t, d in frames]))
         res = stats_ms(lat)
+        if live is not None:
+            wait(lambda: '"live_client"' in live.log_text(), 30.0, 'the live client')
+            res.update(json.loads(next(line for line in live.log_text().splitlines()
+                                       if line.startswith('{"live_client"'))))
         res.update({'missed': int(missed1 - missed0), 'missed_window_s': round(td1 - td0, 2),
                     'unanswered': unanswered, 'excluded_at_wrap': excluded,
                     'triggers': len(triggers),
@@ -412,8 +462,12 @@ def main(argv=None) -> int:
                     help='baseline round-trip measurement per case [s] (default: min(duration, 10))')
     ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
                     help='controller parameter for every case (e.g. trigger=timer); repeatable')
-    ap.add_argument('--out', type=Path, default=OUT)
+    ap.add_argument('--live-client', action='store_true',
+                    help='hcs_live foxglove_bridge in the graph and a Foxglove client on every topic')
+    ap.add_argument('--out', type=Path, default=None, help=f'default {OUT} ({OUT_LIVE} with --live-client)')
     a = ap.parse_args(argv)
+    if a.out is None:
+        a.out = OUT_LIVE if a.live_client else OUT
     extra = {}
     for item in a.set:
         key, sep, text = item.partition('=')
@@ -428,7 +482,8 @@ def main(argv=None) -> int:
             print(f'loop: {topo} at {rate:g} Hz for {a.duration:g} s ...', flush=True)
             gc.disable()
             try:
-                results.setdefault(topo, {})[key] = run_one(topo, rate, a.duration, rtt_s, extra)
+                results.setdefault(topo, {})[key] = run_one(topo, rate, a.duration, rtt_s, extra,
+                                                            live_client=a.live_client)
             except Exception as exc:  # noqa: BLE001 - report the case, keep the others
                 print(f'loop: {topo} at {rate:g} Hz failed: {exc!r}', flush=True)
                 results.setdefault(topo, {})[key] = {
@@ -450,6 +505,7 @@ def main(argv=None) -> int:
         'machine': {'cpus': os.cpu_count(), 'loadavg_after': [round(x, 2) for x in load],
                     'python': platform.python_version(), 'note': 'shared by other agents'},
         'targets': TARGETS,
+        'live_client': a.live_client,
         'results': results,
     }
     a.out.parent.mkdir(parents=True, exist_ok=True)
@@ -466,6 +522,11 @@ def main(argv=None) -> int:
             print(f"{topo:<15}{rate:>6}{f(r['p50_ms'])}{f(r['p99_ms'])}{f(r['max_ms'])}"
                   f"{str(r['missed']):>8}{str(r['unanswered']):>8}{str(r.get('device_late_sends', '-')):>9}{str((r.get('baseline_timer') or {}).get('late_over_half_period', '-')):>9}{r['n']:>8}{f(b['p50_ms'])}{f(b['p99_ms'])}"
                   f"{f(b['max_ms'])}{f(k.get('p50_ms'))}{f(k.get('p99_ms'))}")
+    for topo, by_rate in results.items():
+        for rate, r in by_rate.items():
+            if r.get('live_client'):
+                print(f"{topo} {rate} Hz: a Foxglove client received {r['live_client']['messages']} "
+                      f"messages on {r['live_client']['topics']} topics during the case")
     print(f'wrote {a.out}')
     return 0
 

@@ -18,7 +18,7 @@ class OperatorState:
     def __init__(self, window_s: float, sample_hz: float):
         self.window_s = window_s
         self.period_s = 1.0 / sample_hz
-        self._samples: deque = deque(maxlen=max(2, int(math.ceil(window_s * sample_hz)) + 1))
+        self._samples: deque = deque(maxlen=max(2, int(math.ceil(window_s * sample_hz)) + 2))
         self._lock = threading.Lock()
         self._changed = threading.Condition(self._lock)
         self._seq = 0
@@ -35,9 +35,11 @@ class OperatorState:
                measurement_mps: float, output: float, kp: float, ki: float, kd: float,
                gains_revision: int, compensating: bool) -> None:
         with self._lock:
+            # a non-finite value is null (the page's JSON stays valid; it shows '-')
             self.latest = {'mode': mode, 'faults': list(faults), 'fault_flags': int(fault_flags),
-                           'setpoint_mps': setpoint_mps, 'measurement_mps': measurement_mps,
-                           'output': output, 'kp': kp, 'ki': ki, 'kd': kd,
+                           'setpoint_mps': _finite(setpoint_mps),
+                           'measurement_mps': _finite(measurement_mps), 'output': _finite(output),
+                           'kp': _finite(kp), 'ki': _finite(ki), 'kd': _finite(kd),
                            'gains_revision': int(gains_revision), 'compensating': bool(compensating),
                            't_s': t_s}
             self.updates += 1
@@ -56,7 +58,8 @@ class OperatorState:
 
     def snapshot(self, since: int = 0) -> dict:
         with self._lock:
-            samples = [s for s in self._samples if s[0] > since]
+            t_from = self._samples[-1][1] - self.window_s if self._samples else 0.0
+            samples = [s for s in self._samples if s[0] > since and s[1] >= t_from]
             seq = self._seq
             latest = dict(self.latest)
             age = time.monotonic() - self.last_update_mono if self.updates else None
