@@ -134,7 +134,21 @@ def main(argv=None) -> int:
     ap.add_argument('--scenarios', nargs='+', default=list(SCENARIOS))
     ap.add_argument('--ga-gains', type=Path, default=None)
     ap.add_argument('--quick', action='store_true', help='60 s, seed 0 (development)')
+    ap.add_argument('--sensors', choices=('with', 'only', 'skip'), default='with',
+                    help="the sensors study (control_sensors.py): 'only' runs it alone and keeps the "
+                         "other rows of runs/bench/control.json as they are")
+    ap.add_argument('--sensor-seeds', type=int, nargs='+', default=[0, 1, 2, 3, 4])
+    ap.add_argument('--sweep-seeds', type=int, nargs='+', default=[0, 1, 2])
+    ap.add_argument('--sweep-scenario', default='jonswap_ss4')
+    ap.add_argument('--sensor-scenarios', nargs='+', default=None)
+    ap.add_argument('--workers', type=int, default=2)
+    ap.add_argument('--sensor-duration', type=float, default=None, help='s, the sensors study (default --duration)')
+    ap.add_argument('--sweep-duration', type=float, default=None, help='s, its sweep (default its rows)')
     a = ap.parse_args(argv)
+    if a.quick:
+        a.sensor_seeds, a.sweep_seeds = [0], [0]
+    if a.sensors == 'only':
+        return sensors_main(a)
     if a.quick:
         a.seeds, a.duration = [0], a.duration or 60.0
     cfg = settings_from_yaml()
@@ -215,6 +229,8 @@ def main(argv=None) -> int:
                                         and e['pid_ff']['overshoot'] < 0.02),
         }
     result['targets_met'] = met
+    if a.sensors == 'with':
+        result['sensors'] = sensors_section(a)
     result['wall_s'] = round(time.monotonic() - t_all, 1)
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(result, indent=2))
@@ -257,6 +273,47 @@ def main(argv=None) -> int:
                   f', pid_ff_mru {f4(ft["pid_ff_mru"]["compensation_ratio"])}')
     print('targets (paper cases):', json.dumps(met))
     print(f'wrote {OUT.relative_to(ROOT)} in {result["wall_s"]} s')
+    return 0
+
+
+def sensors_section(a) -> dict:
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import control_sensors as cs
+    dur = a.sensor_duration or a.duration
+    sec = cs.study(a.sensor_seeds, dur, a.sensor_scenarios or list(cs.SCENARIOS), a.sweep_scenario,
+                   a.sweep_seeds, summarise, workers=a.workers,
+                   log=lambda m: print(m, file=sys.stderr, flush=True), sweep_duration_s=a.sweep_duration)
+    sec['generated_utc'] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds')
+    sec['machine'] = machine()
+    plot_path = OUT.parent / 'control_sensitivity.png'
+    try:
+        cs.plot(sec, plot_path)
+        sec['sweep']['plot'] = str(plot_path.relative_to(ROOT))
+    except Exception as exc:     # the table is the result; a missing plot is said so
+        sec['sweep']['plot'] = f'not drawn: {exc!r}'
+    cs.print_table(sec)
+    return sec
+
+
+def machine() -> dict:
+    import os
+    import platform
+    m = {'host': platform.node(), 'cpus': os.cpu_count(), 'python': platform.python_version()}
+    try:
+        m['load_average'] = [round(x, 1) for x in os.getloadavg()]
+    except OSError:
+        pass
+    return m
+
+
+def sensors_main(a) -> int:
+    """--sensors only: the study alone, into the 'sensors' section of control.json (the
+    other rows keep their own run's date, generated_utc)."""
+    doc = json.loads(OUT.read_text()) if OUT.is_file() else {}
+    doc['sensors'] = sensors_section(a)
+    OUT.parent.mkdir(parents=True, exist_ok=True)
+    OUT.write_text(json.dumps(doc, indent=2))
+    print(f'wrote the sensors section of {OUT.relative_to(ROOT)}')
     return 0
 
 
