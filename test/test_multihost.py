@@ -1,0 +1,226 @@
+"""The hcs graph split across three test hosts (network namespaces, hcs_sim_tools.netns_rig):
+A controller + drivers, B plant + CAN server, C tuner + recorder; DDS on the rig subnet
+only (profiles derived from config/fastdds_vessel.xml). Failures across hosts: host C's
+link cut and restored, then A cut from B. Needs root (ip netns); opt-in marker
+`multihost` (about 3-4 min here): `python -m pytest -q -m multihost test/test_multihost.py`."""
+from __future__ import annotations
+
+import json
+import os
+import queue
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hcs_sim_tools.graph import Graph, ManagedProcess, free_port, wait_for
+from hcs_sim_tools.graph_spec import hcs_graph
+from hcs_sim_tools.netns_rig import Rig, derive_profile, vessel_profile_template
+
+pytestmark = [pytest.mark.graph, pytest.mark.multihost,
+              pytest.mark.skipif(os.geteuid() != 0, reason='network namespaces need root')]
+
+HOST_OF = {'controller': 'A', 'mru_driver': 'A', 'winch_sensor_driver': 'A', 'servo_driver': 'A',
+           'mode_client': 'A', 'plant_sim': 'B', 'tuner': 'C', 'recorder': 'C'}
+CUT_C_S = 8.0
+
+
+def test_profile_is_derived_from_the_deployment_template():
+    text = derive_profile(vessel_profile_template(), '10.77.0.3', ['10.77.0.1', '10.77.0.2', '10.77.0.3'])
+    assert '192.168.50' not in text
+    assert text.count('10.77.0.3') == 4          # whitelist, metatraffic, default, own peer
+    assert 'Multicast' not in text and '<useBuiltinTransports>false' in text
+
+
+class Watch:
+    """A netns_rig watcher in a host's namespace: its JSON lines, kept with receive time."""
+
+    def __init__(self, rig, host, env, log_dir):
+        self.proc = subprocess.Popen(rig.exec_prefix(host) + [sys.executable, '-m', 'hcs_sim_tools.netns_rig',
+                                                              'watch'], env=env, stdout=subprocess.PIPE,
+                                     stderr=open(Path(log_dir) / f'watch_{host}.log', 'wb'), text=True,
+                                     start_new_session=True)
+        self.events: list[dict] = []
+        self._lock = threading.Lock()
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            try:
+                ev = json.loads(line)
+            except ValueError:
+                continue
+            ev['t'] = time.monotonic()
+            with self._lock:
+                self.events.append(ev)
+
+    def of(self, kind, since=0.0):
+        with self._lock:
+            return [e for e in self.events if e['kind'] == kind and e['t'] >= since]
+
+    def last(self, kind):
+        ev = self.of(kind)
+        return ev[-1] if ev else None
+
+    def stop(self):
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, 15)
+            try:
+                self.proc.wait(5)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, 9)
+                self.proc.wait()
+
+
+def _read_truth(mcap: Path):
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    rows = []
+    with AnyReader([mcap], default_typestore=get_typestore(Stores.EMPTY)) as reader:
+        conns = [c for c in reader.connections if c.topic == '/hcs/sim/truth']
+        for conn, log_ns, raw in reader.messages(connections=conns):
+            m = reader.deserialize(raw, conn.msgtype)
+            rows.append((log_ns * 1e-9, m.sim_time_s, m.relative_velocity_mps, m.crane_tip_vz_mps,
+                         m.target_deck_vz_mps, m.spool_position))
+    return np.array(sorted(rows, key=lambda r: r[1]))
+
+
+def test_graph_across_three_hosts(tmp_path):
+    rig = Rig(prefix='hcsrig', work_dir=tmp_path / 'rig')
+    rig.up()
+    g = None
+    watch = []
+    try:
+        for h in 'ABC':
+            assert rig.routes_out(h) == [], f'host {h} routes outside the rig'
+        g = Graph(tmp_path / 'logs')
+        env = g.env
+        port = free_port()
+        url = f'ws://127.0.0.1:{port}/'
+        # the CAN server on B's loopback, its relay on B's rig address, and A's relay to it
+        g.procs['can_remote'] = ManagedProcess('can_remote', rig.exec_prefix('B') + [
+            sys.executable, '-m', 'hcs_can.sim.server', '-H', '127.0.0.1', '-p', str(port), '-c', f'hcs{port}'],
+            env, tmp_path / 'logs' / 'can_remote.log')
+        g.procs['relay_B'] = ManagedProcess('relay_B', rig.exec_prefix('B') + [
+            sys.executable, '-m', 'hcs_sim_tools.netns_rig', 'forward', f"{rig.addr['B']}:{port}",
+            f'127.0.0.1:{port}'], env, tmp_path / 'logs' / 'relay_B.log')
+        g.procs['relay_A'] = ManagedProcess('relay_A', rig.exec_prefix('A') + [
+            sys.executable, '-m', 'hcs_sim_tools.netns_rig', 'forward', f'127.0.0.1:{port}',
+            f"{rig.addr['B']}:{port}"], env, tmp_path / 'logs' / 'relay_A.log')
+        recording = tmp_path / 'run.mcap'
+        spec = hcs_graph('separate', scenario='paper_case1', recording=str(recording))
+        for node in spec.nodes:
+            params = {'can_interface': 'remote', 'can_channel': url} if node.can else {}
+            spec = spec.replace_node(node.name, prefix=tuple(rig.exec_prefix(HOST_OF[node.name])),
+                                     can=False, params={**node.params, **params})
+        watch = [Watch(rig, 'A', env, tmp_path / 'logs'), Watch(rig, 'C', env, tmp_path / 'logs')]
+        wa, wc = watch
+        t_start = time.monotonic()
+        for node in spec.nodes:
+            if not node.after_ready:
+                g.start_node(node)
+
+        def up():
+            dead = g.dead()
+            assert not dead, f'{dead} exited: ' + ''.join(g.procs[d].log_text()[-1500:] for d in dead)
+            return wa.of('status') and wa.of('truth') and wa.of('tuner') and wc.of('status')
+        wait_for(up, 150, what='controller status and plant truth on A, tuner diagnostics, status on C')
+        print(f'graph up on 3 hosts in {time.monotonic() - t_start:.1f} s')
+        g.start_node(spec.node('mode_client'))
+        wait_for(lambda: (wa.last('status') or {}).get('mode') == 'COMPENSATING', 120, what='COMPENSATING')
+        t_comp = time.monotonic()
+        print(f'COMPENSATING {t_comp - t_start:.1f} s after start')
+        # let the split graph compensate, then wait for the tuner's first push if it comes soon
+        wait_for(lambda: time.monotonic() - t_comp > 20, 30, what='20 s of compensation')
+        try:
+            wait_for(lambda: (wa.last('status') or {}).get('revision', 0) > 0, 60, what='a tuner push')
+        except TimeoutError:
+            pass
+        before = wa.last('status')
+        tuner_before = wa.last('tuner')['values']
+        print(f"before the cut of C: revision {before['revision']} kp={before['kp']:.4g} ki={before['ki']:.4g} "
+              f"kd={before['kd']:.4g}; tuner pushes_ok {tuner_before.get('pushes_ok')}")
+
+        # ---- cut host C's link: the loop keeps compensating with its last gains
+        cut_wall = time.time()
+        t_cut = time.monotonic()
+        rig.cut('C')
+        wait_for(lambda: time.monotonic() - t_cut >= CUT_C_S, CUT_C_S + 5, what='the cut of C')
+        during = wa.of('status', since=t_cut)
+        tuner_during = wa.of('tuner', since=t_cut + 3.0)
+        rig.restore('C')
+        t_back = time.monotonic()
+        assert during, 'no controller status on A while C was cut'
+        assert all(s['mode'] == 'COMPENSATING' for s in during), {s['mode'] for s in during}
+        assert {(s['revision'], s['kp'], s['ki'], s['kd']) for s in during} == {
+            (before['revision'], before['kp'], before['ki'], before['kd'])}
+        assert tuner_during == [], 'tuner diagnostics crossed a cut link'
+        wait_for(lambda: wa.of('tuner', since=t_back) and wc.of('status', since=t_back), 60,
+                 what='tuner and C back after the link returned')
+        print(f'C cut {CUT_C_S:.0f} s: {len(during)} statuses on A, all COMPENSATING with revision '
+              f"{before['revision']}; tuner seen again {wa.of('tuner', since=t_back)[0]['t'] - t_back:.1f} s "
+              f"and status on C {wc.of('status', since=t_back)[0]['t'] - t_back:.1f} s after the restore")
+        # after the link returns: every push the tuner counts is one new gains revision (no
+        # duplicate push of a candidate, no stale one re-applied)
+        wait_for(lambda: time.monotonic() - t_back > 15, 20, what='15 s after the restore')
+        after = wa.last('status')
+        tuner_after = wa.last('tuner')['values']
+        pushes = int(tuner_after['pushes_ok']) - int(tuner_before['pushes_ok'])
+        revs = [s['revision'] for s in wa.of('status', since=t_cut)]
+        assert revs == sorted(revs), 'gains revision went back'
+        assert after['revision'] - before['revision'] == pushes, (after['revision'], before['revision'], pushes)
+        print(f"after the restore: {pushes} pushes, revision {before['revision']} -> {after['revision']}; "
+              f"tuner: {wa.last('tuner')['message']}")
+        assert after['mode'] == 'COMPENSATING'
+
+        # ---- cut A from B: controller HOLD within its watchdog, the amplifier timeout stops the spool
+        block_wall = time.time()
+        t_block = time.monotonic()
+        rig.block('A', 'B')
+        wait_for(lambda: any(s['mode'] == 'HOLD' for s in wa.of('status', since=t_block)), 10,
+                 what='HOLD after A was cut from B')
+        hold = next(s for s in wa.of('status', since=t_block) if s['mode'] == 'HOLD')
+        print(f"A cut from B: controller HOLD {hold['t'] - t_block:.3f} s after the cut "
+              f"(faults {hold['faults']})")
+        wait_for(lambda: time.monotonic() - t_block > 3.0, 5, what='3 s after the A-B cut')
+    finally:
+        for w in watch:
+            w.stop()
+        if g is not None:
+            codes = g.stop_all(15.0)
+            g.domain.release()
+        rig.down()
+    assert not [ns for ns in subprocess.run(['ip', 'netns', 'list'], capture_output=True,
+                                            text=True).stdout.split() if ns.startswith('hcsrig')]
+
+    # ---- the recording on C, read back by rosbags
+    files = sorted(tmp_path.glob('run*.mcap'))
+    assert files, f'no recording; recorder exit {codes.get("recorder")}'
+    tr = _read_truth(files[0])
+    log_t, sim_t, rel, tip, deck, spool = tr.T
+    from hcs_common import metrics as M
+    # compensation on the split graph: 2 s after COMPENSATING until the cut of C
+    win = (log_t >= cut_wall - 15.0) & (log_t < cut_wall)
+    sp = np.full(win.sum(), -0.3)
+    ratio = float(M.compensation_ratio(rel[win], sp, tip[win], deck[win]))
+    print(f'compensation ratio on the split graph (15 s before the cut of C): {ratio:.4f}')
+    assert ratio >= 0.99
+    # the recorder lost no message from before the cut: the plant's sim time steps evenly
+    pre = sim_t[log_t < cut_wall]
+    steps = np.diff(pre)
+    dt = float(np.median(steps))
+    assert steps.max() < 3.5 * dt, f'gap of {steps.max():.3f} s in the truth before the cut (period {dt:.4f} s)'
+    # and the gap of the cut is visible in the stamps
+    cut_part = (log_t >= cut_wall - 1.0)
+    gaps = np.diff(sim_t[cut_part])
+    print(f'truth period {dt * 1e3:.1f} ms; largest stamp gap from the cut of C on: {gaps.max():.2f} s')
+    assert gaps.max() > 0.5 * CUT_C_S
+    # the amplifier's timeout stopped the spool after A was cut from B (truth from B via C)
+    after_block = (log_t > block_wall + 1.5)
+    assert after_block.any(), 'no truth recorded after the A-B cut'
+    print(f'spool after the A-B cut: max |u| {np.max(np.abs(spool[after_block])):.4f}')
+    assert np.max(np.abs(spool[after_block])) < 1e-3
