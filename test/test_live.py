@@ -386,8 +386,16 @@ class Chromium:
         exe = shutil.which('chromium') or shutil.which('chromium-browser')
         self.profile = Path(tempfile.mkdtemp(prefix='hcs-live-chromium-'))
         self.log = open(log_dir / 'chromium.log', 'w')
+        # its own process group: /usr/bin/chromium is a wrapper script, close() ends them all
         self.proc = subprocess.Popen([exe, *CHROMIUM_FLAGS, f'--user-data-dir={self.profile}', url],
-                                     stdout=self.log, stderr=subprocess.STDOUT)
+                                     stdout=self.log, stderr=subprocess.STDOUT, start_new_session=True)
+        try:
+            self._connect(url)
+        except BaseException:
+            self.close()
+            raise
+
+    def _connect(self, url: str):
         port_file = self.profile / 'DevToolsActivePort'
         wait_for(lambda: port_file.is_file() and port_file.read_text().strip(), 60.0,
                  what='chromium DevTools port')
@@ -427,12 +435,20 @@ class Chromium:
         return path
 
     def close(self):
-        self.proc.terminate()
-        try:
-            self.proc.wait(10.0)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait(5.0)
+        import signal
+        for sig, wait_s in ((signal.SIGTERM, 10.0), (signal.SIGKILL, 5.0)):
+            try:
+                os.killpg(self.proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                self.proc.wait(wait_s)
+                os.killpg(self.proc.pid, 0)      # the browser itself may outlive the wrapper
+                time.sleep(0.5)
+            except ProcessLookupError:
+                break
+            except subprocess.TimeoutExpired:
+                continue
         self.log.close()
         shutil.rmtree(self.profile, ignore_errors=True)
 
