@@ -80,7 +80,7 @@ def test_publish_time_is_source_stamp_and_sigint_drains(tmp_path):
     for topic, *_ in rows:
         counts[topic] = counts.get(topic, 0) + 1
     assert counts == published          # every message the publishers counted
-    assert s['left_at_stop'] == 0 and s['dropped_queue_full'] == 0
+    assert s['left_at_stop'] == 0 and s['dropped_queue_full'] == 0 and s['sequence_gaps'] == 0
 
     after_stamp = []
     for topic, log, pub, stamp, _ in rows:

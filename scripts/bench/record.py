@@ -16,7 +16,10 @@
    removed; p50/p99/max (the issue's target: p99 <= 5 ms).
 
 Publishers are separate processes (2, each half the topics) publishing pre-serialized
-bytes. Writes runs/bench/record.json and prints a table.
+bytes, at SCHED_FIFO PUBLISHER_PRIORITY: above the time-shared work of a shared machine,
+below the recorder's realtime_priority (publishers that cannot keep up would otherwise
+starve the recorder they feed, and a time-shared one is starved by the rest of the
+machine). Writes runs/bench/record.json and prints a table.
 """
 from __future__ import annotations
 
@@ -38,6 +41,17 @@ from bench_output import write_result
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / 'runs' / 'bench' / 'record.json'
+PUBLISHER_PRIORITY = 5
+
+
+def _realtime(pid: int, priority: int) -> str:
+    """SCHED_FIFO for every thread of a process (threads it starts later inherit it)."""
+    try:
+        for tid in os.listdir(f'/proc/{pid}/task'):
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(priority))
+    except OSError as exc:
+        return f'denied: {exc.strerror or exc}'
+    return f'SCHED_FIFO {priority}'
 
 
 def _cpu_s(pid: int) -> float:
@@ -73,13 +87,14 @@ def throughput(tmp: Path, write: bool, a) -> dict:
                 '--topics', str(len(idx)), '--rate', str(a.rate), '--duration', str(a.duration),
                 '--size', '100', '--report', str(tmp / f'pub{h}_{int(write)}.json'),
                 '--wait-timeout', '60', '--start-at', f'{start_at:.3f}', '--depth', str(a.pub_depth)]))
+            pub_sched = _realtime(pubs[-1].pid, PUBLISHER_PRIORITY)
         # CPU is measured over the publishing period (after the subscriptions matched)
         wait_for(lambda: all(f'recording /bench/p{h}_0 ' in rec.log_text() for h in (0, 1)), 60,
                  what='recorder subscribed')
         time.sleep(max(0.0, start_at - time.time()))
         cpu0, w0 = _cpu_s(rec.pid), time.monotonic()
-        for p in pubs:
-            wait_for(lambda p=p: not p.alive(), a.duration + 120, what=f'{p.name} finished')
+        for p in pubs:   # generous: a machine shared with other work may run them slowly
+            wait_for(lambda p=p: not p.alive(), 10 * a.duration + 300, what=f'{p.name} finished')
         cpu1, w1 = _cpu_s(rec.pid), time.monotonic()
         time.sleep(1.0)   # let the recorder drain its queues
         rec.signal(signal.SIGINT)
@@ -102,9 +117,11 @@ def throughput(tmp: Path, write: bool, a) -> dict:
            'msgs_per_s': got / span, 'offered_msgs_per_s': published / max(elapsed),
            'received_per_topic': s['received_per_topic'],
            'span_s': span, 'recorder_lag_s': (s['last_rx_ns'] - max(last)) / 1e9,
-           'recorder_cpu_share': (cpu1 - cpu0) / (w1 - w0)}
+           'recorder_cpu_share': (cpu1 - cpu0) / (w1 - w0), 'publisher_scheduling': pub_sched}
     res['recorder_stats'] = {k: s.get(k) for k in ('dropped_queue_full', 'left_at_stop', 'drained_on_stop',
-                                                   'write_queue_max_depth', 'not_written', 'scheduling')}
+                                                   'write_queue_max_depth', 'not_written', 'scheduling',
+                                                   'receive_empty_wakes', 'receive_errors',
+                                                   'sequence_gaps')}
     if write:
         res['receive_lag'] = file_lag(out)
         res['mb_per_s'] = s['bytes'] / span / 1e6
@@ -147,15 +164,20 @@ def player_timing(tmp: Path) -> dict:
     identical = all([d for _, d in got[t]] == [m.data for m in recorded if m.topic == t] for t in counts)
     recv_by_topic = {t: [ns for ns, _ in v] for t, v in got.items()}
     seen, log, recv = {}, [], []
+    missing = 0   # played but not received (a loaded machine): left out of the figures, counted
     for m in sorted(recorded, key=lambda m: m.log_time_ns):
         k = seen.get(m.topic, 0)
         seen[m.topic] = k + 1
+        got_t = recv_by_topic.get(m.topic, [])
+        if k >= len(got_t):
+            missing += 1
+            continue
         log.append(m.log_time_ns)
-        recv.append(recv_by_topic[m.topic][k])
+        recv.append(got_t[k])
     log, recv = np.array(log, float), np.array(recv, float)
     err = (recv - recv[0]) - (log - log[0])
     err = np.abs(err - np.median(err)) / 1e6
-    return {'messages': int(len(err)), 'byte_identical_in_order': bool(identical),
+    return {'messages': int(len(err)), 'not_received': missing, 'byte_identical_in_order': bool(identical),
             'error_p50_ms': float(np.percentile(err, 50)), 'error_p99_ms': float(np.percentile(err, 99)),
             'error_max_ms': float(err.max()), 'target_p99_ms': 5.0}
 

@@ -42,6 +42,7 @@ class RawReceiver:
         self.lost = 0
         self.taken = 0
         self.drained_after_stop = 0     # taken in the drain, sent after the stop request
+        self.empty_wakes = 0            # waits that reported a subscription ready with nothing to take
         self.last_take_mono = time.monotonic()
         self.errors = 0
         self.last_error = ''
@@ -86,9 +87,15 @@ class RawReceiver:
                 if not self._running:
                     break
                 ready = set(ws.get_ready_entities('subscription'))
+                n = 0
                 for topic, h, typ, _ in subs:
                     if h.pointer in ready:
-                        self._take(topic, h, typ)
+                        n += self._take(topic, h, typ)
+                if ready and not n:
+                    # ready, yet nothing to take (the rmw counted a sample it then did not
+                    # deliver): a short pause instead of a busy loop on the same readiness
+                    self.empty_wakes += 1
+                    time.sleep(0.001)
                 now = time.monotonic()
                 if now >= next_events:
                     next_events = now + 0.25
@@ -112,7 +119,7 @@ class RawReceiver:
                     break
                 data, info = got
                 src = info['source_timestamp']
-                on_message(topic, data, src, now())
+                on_message(topic, data, src, now(), info['publication_sequence_number'])
                 n += 1
                 if sent_by_ns is None or src <= sent_by_ns:
                     counted += 1

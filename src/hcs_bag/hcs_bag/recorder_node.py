@@ -20,9 +20,10 @@ is counted), then the file is finished. It never overwrites: when the output (or
 split) exists, for instance the file of a crashed run a supervisor restarted it over,
 it records to ``NAME.1.mcap``, ``NAME.2.mcap``, ... instead and says so in its log and
 on /diagnostics (WARN, existing_files_kept). Reports on /diagnostics: messages, bytes,
-drops (middleware message-lost events + queue overflows + messages not written after a
-disk error), disk errors; on a write error (full disk) it reports ERROR with the reason,
-closes what it has and keeps reporting, the rest of the graph is unaffected.
+drops (middleware message-lost events + sequence gaps + queue overflows + messages not
+written after a disk error), disk errors; on a write error (full disk) it reports ERROR
+with the reason, closes what it has and keeps reporting, the rest of the graph is
+unaffected.
 
     install/lib/hcs_bag/recorder --ros-args --params-file config/recorder.yaml -p output:=runs/x/run.mcap
 """
@@ -115,6 +116,9 @@ class Recorder(Node):
         self.received = 0
         self.received_per_topic: dict[str, int] = {}
         self.has_stamp: dict[str, bool] = {}
+        self.single_writer: dict[str, bool] = {}   # one publisher when discovered
+        self.last_seq: dict[str, int] = {}
+        self.sequence_gaps = 0
         self.first_rx_ns = self.last_rx_ns = 0
         self.accepting = True
         self.drained = 0                      # taken after SIGINT
@@ -167,6 +171,7 @@ class Recorder(Node):
                 self.queue.call(self.writer.add_topic, info)
             self.received_per_topic.setdefault(topic, 0)
             self.has_stamp[topic] = info.has_stamp
+            self.single_writer[topic] = len(pubs) == 1
             # a bare rcl subscription taken on the receive thread (message info included)
             self.rx.add(topic, msg_cls, qos)
             self.subs[topic] = typ
@@ -177,8 +182,16 @@ class Recorder(Node):
         self.skipped[topic] = why
         self.get_logger().warning(f'not recording {topic}: {why}')
 
-    def _on_message(self, topic, data, source_ns, t):
-        """Receive thread: count, the lag against the message's stamp, queue for writing."""
+    def _on_message(self, topic, data, source_ns, t, seq=None):
+        """Receive thread: count, the lag against the message's stamp, queue for writing.
+        On a topic with one publisher a jump in its sequence numbers is a sample the
+        middleware never delivered (its history overwritten while the recorder lagged):
+        counted in sequence_gaps."""
+        if seq is not None and self.single_writer.get(topic):
+            last = self.last_seq.get(topic)
+            if last is not None and seq > last + 1:
+                self.sequence_gaps += seq - last - 1
+            self.last_seq[topic] = seq
         self.received += 1
         self.received_per_topic[topic] += 1
         if not self.first_rx_ns:
@@ -217,7 +230,7 @@ class Recorder(Node):
     # -- diagnostics / shutdown ----------------------------------------------------
     def drops(self) -> int:
         q = self.queue
-        return self.rx.lost + q.dropped_queue_full + q.not_written + q.left_at_stop
+        return self.rx.lost + self.sequence_gaps + q.dropped_queue_full + q.not_written + q.left_at_stop
 
     def collect(self):
         w, q = self.writer, self.queue
@@ -245,10 +258,12 @@ class Recorder(Node):
         values = {'output': w.current_path, 'files': len(w.files), 'topics': len(self.subs),
                   'messages': w.total_messages, 'bytes': w.total_bytes, 'received': self.received,
                   'msgs_per_s': round(self._rate, 1), 'drops': drops,
-                  'message_lost_events': self.rx.lost, 'dropped_queue_full': q.dropped_queue_full,
+                  'message_lost_events': self.rx.lost, 'sequence_gaps': self.sequence_gaps,
+                  'dropped_queue_full': q.dropped_queue_full,
                   'write_queue_depth': q.depth, 'write_queue_max_depth': q.max_depth,
                   'not_written': q.not_written, 'disk_errors': self.disk_errors,
-                  'receive_errors': self.rx.errors, 'scheduling': self.realtime_status,
+                  'receive_errors': self.rx.errors, 'receive_empty_wakes': self.rx.empty_wakes,
+                  'scheduling': self.realtime_status,
                   'existing_files_kept': len(w.renamed),
                   'last_existing_file': w.renamed[-1][0] if w.renamed else '',
                   **self.lag.values(lag_stats),
@@ -302,9 +317,12 @@ class Recorder(Node):
             lag = self.lag.stats()
         stats = {'received': self.received, 'received_per_topic': self.received_per_topic,
                  'written': w.total_messages, 'bytes': w.total_bytes,
-                 'message_lost_events': self.rx.lost, 'not_written': q.not_written,
+                 'message_lost_events': self.rx.lost, 'sequence_gaps': self.sequence_gaps,
+                 'not_written': q.not_written,
                  'dropped_queue_full': q.dropped_queue_full, 'left_at_stop': q.left_at_stop,
                  'drained_on_stop': self.drained, 'drained_sent_after_stop': self.rx.drained_after_stop,
+                 'receive_empty_wakes': self.rx.empty_wakes, 'receive_errors': self.rx.errors,
+                 'receive_last_error': self.rx.last_error,
                  'write_queue_max_depth': q.max_depth,
                  'disk_errors': self.disk_errors, 'first_rx_ns': self.first_rx_ns,
                  'last_rx_ns': self.last_rx_ns, 'write_enabled': self.params['write_enabled'],
