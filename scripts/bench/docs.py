@@ -192,6 +192,59 @@ def control_section(d: dict) -> list[str]:
                   f'< {pct(t.get("overshoot_max"), 0)}; met: ' +
                   (', '.join(f'{k} {_fmt_any(all(v.values()) if isinstance(v, dict) else v)}'
                              for k, v in met.items()) or 'n/a') + '.']
+    return lines + sensors_section(d)
+
+
+SENSOR_ROWS = (('ideal', 'ideal sensors, direct'), ('realistic_kinematic', 'realistic, raw kinematic'),
+               ('realistic_estimator', 'realistic + estimator'),
+               ('realistic_estimator_prediction', 'realistic + estimator + prediction'))
+
+
+def sensors_section(d: dict) -> list[str]:
+    """The sensors study (issue 14) of control.json, with its own date and machine."""
+    sec = d.get('sensors')
+    if not isinstance(sec, dict) or not isinstance(sec.get('scenarios'), dict):
+        return []
+    lines = ['', f'### Sensors study: realistic sensors and the motion estimator', '',
+             f'Measured {str(sec.get("generated_utc", "n/a")).replace("+00:00", "Z")}, '
+             f'machine {_fmt_any(sec.get("machine"))}; seeds {_fmt_any(sec.get("seeds"))}, '
+             f'{num(sec.get("duration_s"))} s per run (config/sensors.yaml profiles; estimator.py). '
+             'Ratio per row; in brackets the RMS error of the measurement the law used against the '
+             'true relative velocity (m/s). The raw kinematic row is today\'s law on the range rate minus '
+             'the rope speed: at sea the direct relative-velocity sensor does not exist.', '']
+    rows = []
+    for name, e in sec['scenarios'].items():
+        cells = [name]
+        for key, _ in SENSOR_ROWS:
+            s = e.get(key) or {}
+            cells.append(f'{num(s.get("compensation_ratio"))} ({num(s.get("estimate_rms_error_mps"), 2)})')
+        best = e.get('realistic_estimator_prediction') or {}
+        cells += [pct(best.get('overshoot')), pct(best.get('steady_state_error'))]
+        rows.append(cells)
+    lines += table(['scenario'] + [label for _, label in SENSOR_ROWS] +
+                   ['overshoot in sea, estimator + prediction', 'steady-state error, estimator + prediction'],
+                   rows)
+    sw = sec.get('sweep')
+    if isinstance(sw, dict):
+        lines += ['', f'Sensitivity ({sw.get("scenario", "n/a")}, {sw.get("row", "n/a")}, seeds '
+                  f'{_fmt_any(sw.get("seeds"))}, {num(sw.get("duration_s"))} s; plot `{sw.get("plot", "n/a")}`): '
+                  'ratio (estimate RMS error, m/s).', '']
+        srows = []
+        for key, label, scale, unit in (('mru_noise_m', 'MRU heave noise (X cm or X %)', 100, ' cm'),
+                                        ('mru_latency_s', 'MRU latency', 1000, ' ms'),
+                                        ('range_dropout_share', 'range dropouts', 100, ' %')):
+            pts = sw.get(key) or []
+            srows.append([label, ', '.join(f'{num(p.get("value", 0) * scale)}{unit}: '
+                                           f'{num(p.get("compensation_ratio"))} ({num(p.get("estimate_rms_error_mps"), 2)})'
+                                           for p in pts if isinstance(p, dict))])
+        lines += table(['parameter', 'ratio at each value'], srows)
+    t, met = sec.get('targets'), sec.get('targets_met')
+    if isinstance(t, dict):
+        lines += ['', 'Targets with realistic sensors (estimator + prediction): ' +
+                  ', '.join(f'{k} ratio >= {num(v)}' for k, v in t.items()) +
+                  '; overshoot < 2 %, steady-state error < 1 %; met: ' +
+                  ('; '.join(f'{k}: ' + ', '.join(f'{c} {_fmt_any(ok)}' for c, ok in v.items())
+                             for k, v in (met or {}).items()) or 'n/a') + '.']
     return lines
 
 
@@ -352,6 +405,13 @@ def headline_rows(bench: dict[str, dict], stamps: dict[str, str]) -> list[list[s
                     num(get(s, 'pid_ff.compensation_ratio')),
                     f'PID alone {num(get(s, "pid.compensation_ratio"))}; target >= '
                     f'{num(get(c, "targets.pid_ff_compensation_ratio_min"))}')
+        for scen in ('paper_case1', 'jonswap_ss5'):
+            s = get(c, f'sensors.scenarios.{scen}')
+            if isinstance(s, dict) and get(s, 'realistic_estimator_prediction.compensation_ratio') is not None:
+                add('control', f'compensation ratio, {scen}, realistic sensors, estimator + prediction',
+                    num(get(s, 'realistic_estimator_prediction.compensation_ratio')),
+                    f'ideal sensors {num(get(s, "ideal.compensation_ratio"))}; target >= '
+                    f'{num(get(c, f"sensors.targets.{scen}"))}')
     lp = bench.get('loop')
     if lp:
         for topo in ('separate', 'single_process'):
