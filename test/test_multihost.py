@@ -1,8 +1,9 @@
 """The hcs graph split across three test hosts (network namespaces, hcs_sim_tools.netns_rig):
 A controller + drivers, B plant + CAN server, C tuner + recorder; DDS on the rig subnet
 only (profiles derived from config/fastdds_vessel.xml). Failures across hosts: host C's
-link cut and restored, then A cut from B. Needs root (ip netns); opt-in marker
-`multihost` (about 3-4 min here): `python -m pytest -q -m multihost test/test_multihost.py`."""
+link cut and restored, then A cut from B. Needs root (ip netns). Opt-in (4-6 min here,
+beyond the default suite's budget): ./scripts/multihost.sh, or HCS_MULTIHOST=1 python -m
+pytest -q -s test/test_multihost.py."""
 from __future__ import annotations
 
 import json
@@ -21,8 +22,10 @@ from hcs_sim_tools.graph import Graph, ManagedProcess, free_port, wait_for
 from hcs_sim_tools.graph_spec import hcs_graph
 from hcs_sim_tools.netns_rig import Rig, derive_profile, vessel_profile_template
 
-pytestmark = [pytest.mark.graph, pytest.mark.multihost,
-              pytest.mark.skipif(os.geteuid() != 0, reason='network namespaces need root')]
+pytestmark = [pytest.mark.graph,
+              pytest.mark.skipif(os.geteuid() != 0, reason='network namespaces need root'),
+              pytest.mark.skipif(os.environ.get('HCS_MULTIHOST') != '1',
+                                 reason='opt-in: ./scripts/multihost.sh (HCS_MULTIHOST=1)')]
 
 HOST_OF = {'controller': 'A', 'mru_driver': 'A', 'winch_sensor_driver': 'A', 'servo_driver': 'A',
            'mode_client': 'A', 'plant_sim': 'B', 'tuner': 'C', 'recorder': 'C'}
@@ -107,10 +110,10 @@ def test_graph_across_three_hosts(tmp_path):
             env, tmp_path / 'logs' / 'can_remote.log')
         g.procs['relay_B'] = ManagedProcess('relay_B', rig.exec_prefix('B') + [
             sys.executable, '-m', 'hcs_sim_tools.netns_rig', 'forward', f"{rig.addr['B']}:{port}",
-            f'127.0.0.1:{port}'], env, tmp_path / 'logs' / 'relay_B.log')
+            f'127.0.0.1:{port}', '--rt-priority', '50'], env, tmp_path / 'logs' / 'relay_B.log')
         g.procs['relay_A'] = ManagedProcess('relay_A', rig.exec_prefix('A') + [
             sys.executable, '-m', 'hcs_sim_tools.netns_rig', 'forward', f'127.0.0.1:{port}',
-            f"{rig.addr['B']}:{port}"], env, tmp_path / 'logs' / 'relay_A.log')
+            f"{rig.addr['B']}:{port}", '--rt-priority', '50'], env, tmp_path / 'logs' / 'relay_A.log')
         recording = tmp_path / 'run.mcap'
         spec = hcs_graph('separate', scenario='paper_case1', recording=str(recording))
         for node in spec.nodes:

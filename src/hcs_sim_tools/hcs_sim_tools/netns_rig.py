@@ -203,10 +203,17 @@ def _allowed_bind(host: str) -> bool:
     return a == ipaddress.ip_address('127.0.0.1') or a in RIG_NET
 
 
-def forward(listen: str, target: str) -> int:
-    """Relay TCP connections from `listen` (HOST:PORT) to `target` (HOST:PORT)."""
+def forward(listen: str, target: str, rt_priority: int = 0) -> int:
+    """Relay TCP connections from `listen` (HOST:PORT) to `target` (HOST:PORT).
+    rt_priority > 0: SCHED_FIFO at that priority (the relay is on the control path, like
+    the CAN server it extends)."""
     import asyncio
     import socket
+    if rt_priority > 0:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))
+        except OSError as exc:
+            print(f'forward: SCHED_FIFO {rt_priority} not set: {exc}', file=sys.stderr)
     lh, lp = listen.rsplit(':', 1)
     th, tp = target.rsplit(':', 1)
     if not _allowed_bind(lh):
@@ -323,12 +330,13 @@ def main(argv=None) -> int:
     f = sub.add_parser('forward', help='relay TCP LISTEN_HOST:PORT -> TARGET_HOST:PORT')
     f.add_argument('listen')
     f.add_argument('target')
+    f.add_argument('--rt-priority', type=int, default=0)
     sub.add_parser('watch', help='print what this host sees of the graph (JSON lines)')
     c = sub.add_parser('clean', help='remove the namespaces of a rig prefix')
     c.add_argument('--prefix', default='hcsrig')
     a = ap.parse_args(argv)
     if a.cmd == 'forward':
-        return forward(a.listen, a.target)
+        return forward(a.listen, a.target, a.rt_priority)
     if a.cmd == 'watch':
         return watch()
     print(' '.join(remove_stale(a.prefix)) or 'no rig namespaces')
