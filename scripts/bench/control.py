@@ -135,7 +135,7 @@ def main(argv=None) -> int:
     ap.add_argument('--ga-gains', type=Path, default=None)
     ap.add_argument('--quick', action='store_true', help='60 s, seed 0 (development)')
     ap.add_argument('--sensors', choices=('with', 'only', 'skip'), default='with',
-                    help="the sensors study (control_sensors.py): 'only' runs it alone and keeps the "
+                    help="the sensors study (_control_sensors.py): 'only' runs it alone and keeps the "
                          "other rows of runs/bench/control.json as they are")
     ap.add_argument('--sensor-seeds', type=int, nargs='+', default=[0, 1, 2, 3, 4])
     ap.add_argument('--sweep-seeds', type=int, nargs='+', default=[0, 1, 2])
@@ -278,7 +278,7 @@ def main(argv=None) -> int:
 
 def sensors_section(a) -> dict:
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    import control_sensors as cs
+    import _control_sensors as cs
     dur = a.sensor_duration or a.duration
     sec = cs.study(a.sensor_seeds, dur, a.sensor_scenarios or list(cs.SCENARIOS), a.sweep_scenario,
                    a.sweep_seeds, summarise, workers=a.workers,

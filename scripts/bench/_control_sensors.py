@@ -13,7 +13,8 @@ Each row: the control figures (evaluation.figures) and the estimate's RMS error 
 the plant's true relative velocity over the compensating window. Sensitivity sweep (row
 realistic_estimator_prediction, one scenario): ratio against the MRU heave noise
 (X cm or X %), the MRU latency and the range sensor's dropout share.
-Not a module of the packages: imported by scripts/bench/control.py only.
+Not a module of the packages and not a benchmark of its own (the leading _ keeps it out of
+./scripts/bench.sh): imported by scripts/bench/control.py only.
 """
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ ROWS = {
 }
 # rows whose setpoint step is isolated by superposition (a second run at setpoint 0);
 # the others report the raw overshoot only (the study's time budget)
-STEP_ROWS = ('ideal', 'realistic_estimator_prediction')
+STEP_ROWS = ('realistic_estimator_prediction',)
 SCENARIOS = ('paper_case1', 'paper_case2', 'jonswap_ss3', 'jonswap_ss4', 'jonswap_ss5')
 TARGETS = {'paper_case1': 0.95, 'paper_case2': 0.95, 'jonswap_ss4': 0.95, 'jonswap_ss5': 0.90}
 SWEEP = {'mru_noise_m': (0.0, 0.02, 0.05, 0.10), 'mru_latency_s': (0.0, 0.01, 0.02, 0.05),
