@@ -4,7 +4,8 @@ The servo driver publishes its own state and the amplifier's feedback (hcs_msgs/
 ServoStatus, from SERVO_STATUS frames). `ActuatorMonitor.check(now, releasing)` names
 what is wrong, '' when nothing is:
   - the status stopped (none for `status_timeout_s` after one was seen: the servo
-    driver died or restarted);
+    driver died or restarted), or the amplifier's SERVO_STATUS stopped after the servo
+    driver had reported it (`amp_seen` fell);
   - the servo driver latched a trip (watchdog, E-stop, a refused command) or the
     amplifier latched its fault: spool 0 and brake engaged until RESET, whatever is
     commanded;
@@ -31,12 +32,14 @@ class ActuatorMonitor:
         self.status: dict | None = None
         self.last_s: float | None = None
         self.statuses = 0
+        self.amp_ever_seen = False
         self._release_since: float | None = None
 
     def on_status(self, status: dict, now_s: float) -> None:
         self.status = status
         self.last_s = float(now_s)
         self.statuses += 1
+        self.amp_ever_seen |= bool(status['amp_seen'])
 
     def age(self, now_s: float) -> float:
         return math.inf if self.last_s is None else float(now_s) - self.last_s
@@ -59,6 +62,8 @@ class ActuatorMonitor:
         why = self.blocking()
         if why:
             return why
+        if self.amp_ever_seen and not self.status['amp_seen']:
+            return 'amplifier status lost'
         if not releasing:
             self._release_since = None
             return ''

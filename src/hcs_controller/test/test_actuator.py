@@ -37,3 +37,12 @@ def test_a_held_brake_is_a_fault_after_the_grace_time():
     assert m.check(0.27, False) == ''           # not releasing: nothing to hold against
     m.on_status({**OK, 'amp_brake_engaged': True}, 0.3)
     assert m.check(0.3, True) == '' and m.check(0.56, True) == 'amplifier brake engaged'
+
+
+def test_an_amplifier_that_stops_reporting_is_lost():
+    m = ActuatorMonitor(0.2, 0.25)
+    m.on_status({**OK, 'amp_seen': False}, 0.0)
+    assert m.check(0.0, True) == ''              # no amplifier on this bus (yet)
+    m.on_status(OK, 0.01)
+    m.on_status({**OK, 'amp_seen': False}, 0.02)
+    assert m.check(0.02, False) == 'amplifier status lost'
