@@ -75,22 +75,22 @@ def test_tracks_setpoint_and_rejects_disturbance_with_feedforward():
 
 
 def test_output_and_rate_limits_hold_always():
-    law = HeaveControlLaw({'kp': 40.0, 'ki': 400.0, 'max_output_step': 0.02, 'output_limit': 0.8})
+    law = HeaveControlLaw({'kp': 0.55, 'ki': 15.0, 'max_output_step': 0.02, 'output_limit': 0.8})
     _, us = run(law, 20, comp_after(1.0), amp=2.0)
     assert np.abs(us).max() <= 0.8 + 1e-12
     assert np.abs(np.diff(us[:, 0])).max() <= 0.02 + 1e-12
 
 
 def test_bumpless_entry_and_gain_change():
-    law = HeaveControlLaw({'max_output_step': 0.05})
+    law = HeaveControlLaw({'max_output_step': 0.01})
     # large error at entry: the output may only ramp
     law.step(sensors(0.4), DT, 'ARMED')
     u1 = law.step(sensors(0.4), DT, 'COMPENSATING')
-    assert abs(u1[0]) <= 0.05 + 1e-12
+    assert abs(u1[0]) <= 0.01 + 1e-12
     # steady state, then change gains: the output keeps going smoothly
     ys, us = run(law := HeaveControlLaw(), 20, comp_after(1.0), amp=0.0)
     before = law.output.copy()
-    law.set_gains(3.0, 40.0, 0.01)
+    law.set_gains(0.5, 14.0, 0.01)
     u = law.step(sensors(ys[-1]), DT, 'COMPENSATING')
     assert abs(u[0] - before[0]) < 0.01
 
@@ -182,13 +182,14 @@ def test_feedforward_tip_velocity_and_sign():
     assert crane_tip_vz_mps(s, 10.0, 5.0) == pytest.approx(0.2 - 0.2 + 0.05)
     law = HeaveControlLaw({'feedforward_enabled': True, 'kp': 0.0, 'ki': 0.0, 'kd': 0.0,
                            'rope_speed_gain_mps': 0.5, 'ff_lever_arm_x_m': 10.0,
-                           'max_output_step': 2.0, **SYMMETRIC})
+                           'max_output_step': 0.02, **SYMMETRIC})
     law.step(s, DT, 'ARMED')
     u = law.step(s, DT, 'COMPENSATING')
     # pitch cancels heave at the tip (x = 10 m): no feedforward
     assert law.terms['ff'][0] == pytest.approx(-(0.2 - 0.2) / 0.5)
     s2 = sensors(0.0, heave_rate=0.1)
-    u = law.step(s2, DT, 'COMPENSATING')  # tip going up 0.1 m/s: pay out at 0.1 / K
+    for _ in range(20):                   # the rate limit: 0.02 a period
+        u = law.step(s2, DT, 'COMPENSATING')  # tip going up 0.1 m/s: pay out at 0.1 / K
     assert u[0] == pytest.approx(-0.1 / 0.5)
 
 
@@ -208,8 +209,8 @@ def test_non_finite_input_outputs_zero_and_is_flagged():
 
 
 def test_batch_equals_single_runs():
-    kp = np.array([0.5, 1.0, 2.0])
-    ki = np.array([5.0, 20.0, 40.0])
+    kp = np.array([0.1, 0.3, 0.5])
+    ki = np.array([5.0, 10.0, 15.0])
     kd = np.array([0.0, 0.01, 0.02])
     batch = HeaveControlLaw({'feedforward_enabled': True}, n=3)
     batch.set_gains(kp, ki, kd)
@@ -228,31 +229,37 @@ def test_batch_equals_single_runs():
     st.sampled_from([0.0, 0.001, 0.005, 0.05])), min_size=1, max_size=60),
     st.booleans())
 def test_never_nan_never_beyond_limits(samples, ff):
-    law = HeaveControlLaw({'feedforward_enabled': ff, 'kp': 5.0, 'ki': 100.0, 'kd': 0.1,
-                           'max_output_step': 0.05})
+    law = HeaveControlLaw({'feedforward_enabled': ff, 'kp': 0.55, 'ki': 15.0, 'kd': 0.12,
+                           'max_output_step': 0.02})
     prev = 0.0
     for y, hr, mode, dt in samples:
         u = law.step(sensors(y, heave_rate=hr), dt, mode)[0]
         assert math.isfinite(u) and abs(u) <= 1.0
-        if u != 0.0:  # only the cut to the safe state 0 may exceed the step
-            assert abs(u - prev) <= 0.05 + 1e-12
+        if mode == 'COMPENSATING':
+            if u != 0.0:  # only the cut to 0 of a non-finite input may exceed the step
+                assert abs(u - prev) <= 0.02 + 1e-12
+        else:             # a stop: towards 0, never past it
+            assert abs(u) <= abs(prev) + 1e-12 and u * prev >= 0.0
         prev = u
 
 
 def test_feedforward_from_the_deck_range_sensor_falls_back_to_the_mru():
     base = {'feedforward_enabled': True, 'kp': 0.0, 'ki': 0.0, 'kd': 0.0, 'rope_speed_gain_mps': 0.5,
-            'max_output_step': 2.0, **SYMMETRIC}
+            'max_output_step': 0.02, **SYMMETRIC}
     law = HeaveControlLaw(dict(base, feedforward_source='deck_range'), n=2)
     s = sensors(np.zeros(2), heave_rate=np.array([0.1, 0.1]))
     s['tip_deck_rate_mps'] = np.array([0.3, np.nan])   # element 1: range sensor not valid
     law.step(s, DT, 'ARMED')
-    u = law.step(s, DT, 'COMPENSATING')
+    for _ in range(40):                                # the rate limit: 0.02 a period
+        u = law.step(s, DT, 'COMPENSATING')
     # tip rising 0.3 m/s away from the deck: pay out at 0.3 / K; element 1 uses the MRU
     np.testing.assert_allclose(u, [-0.3 / 0.5, -0.1 / 0.5])
-    assert law.ff.fallbacks == 1                      # one element, one compensating step
+    assert law.ff.fallbacks == 40                     # one element, 40 compensating steps
     assert not law.nonfinite.any()                    # an absent range sensor is not a fault
     mru = HeaveControlLaw(dict(base, feedforward_source='mru'), n=2)
     mru.step(s, DT, 'ARMED')
-    np.testing.assert_allclose(mru.step(s, DT, 'COMPENSATING'), [-0.1 / 0.5, -0.1 / 0.5])
+    for _ in range(40):
+        u = mru.step(s, DT, 'COMPENSATING')
+    np.testing.assert_allclose(u, [-0.1 / 0.5, -0.1 / 0.5])
     with pytest.raises(ConfigError, match='feedforward_source'):
         HeaveControlLaw({'feedforward_source': 'radar'})

@@ -45,10 +45,11 @@ def test_open_loop_moves_the_rope_at_the_setpoint_speed_both_ways(setpoint):
 @pytest.mark.parametrize('tip_vz', [0.2, -0.2])
 def test_feedforward_cancels_the_tip_velocity_both_ways(tip_vz):
     law = HeaveControlLaw({'feedforward_enabled': True, 'feedforward_source': 'mru', 'kp': 0.0,
-                           'ki': 0.0, 'kd': 0.0, 'max_output_step': 2.0, **VALVE})
+                           'ki': 0.0, 'kd': 0.0, 'max_output_step': 0.02, **VALVE})
     s = sensors(0.0, heave_rate=tip_vz)
     law.step(s, DT, 'ARMED')
-    u = law.step(s, DT, 'COMPENSATING')[0]
+    for _ in range(20):                   # the rate limit: 0.02 a period
+        u = law.step(s, DT, 'COMPENSATING')[0]
     # the tip rising pays out (u < 0), sinking hoists; the rope speed is the tip's either way
     speed = V_HOIST if u > 0 else V_PAYOUT
     assert -u * speed == pytest.approx(tip_vz)
@@ -58,20 +59,21 @@ def test_limits_hold_on_the_spool_and_the_pid_sees_them():
     """Full hoisting command: the spool stops at the output limit (not beyond, though
     the map asks for 1.5 x), the rate limit holds on the spool, and the PID's clamp is
     the command that opens the spool fully (what its anti-windup sees)."""
-    law = HeaveControlLaw({'kp': 1.0, 'ki': 50.0, 'kd': 0.0, 'max_output_step': 0.02,
-                           'setpoint_ramp_mps2': 100.0, 'setpoint_filter_tc_s': 0.0,
-                           'setpoint_mps': 2.5, **VALVE})
+    law = HeaveControlLaw({'kp': 0.55, 'ki': 15.0, 'kd': 0.0, 'max_output_step': 0.02,
+                           'setpoint_ramp_mps2': 1.0, 'setpoint_filter_tc_s': 0.0,
+                           'setpoint_mps': 1.5, **VALVE})
     prev, us = 0.0, []
-    for _ in range(400):
+    for _ in range(800):
         u = law.step(sensors(0.0), DT, 'COMPENSATING')[0]
         assert abs(u - prev) <= 0.02 + 1e-12 and abs(u) <= 1.0
         prev = u
         us.append(u)
     assert us[-1] == pytest.approx(1.0)
     assert law.command[0] == pytest.approx(V_HOIST / K)   # the command at full hoisting spool
-    # the setpoint drops below the measurement: the spool leaves the stop within 0.2 s
+    # the setpoint drops below the measurement: the spool leaves the stop within 2 s (the
+    # setpoint ramps down from 1.5 m/s at 1 m/s^2)
     law.set_setpoint(0.0)
-    for _ in range(40):
+    for _ in range(400):
         u = law.step(sensors(0.05), DT, 'COMPENSATING')[0]
     assert u < 0.9
 
