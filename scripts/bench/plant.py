@@ -196,6 +196,7 @@ def _machine():
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--quick', action='store_true', help='shorter runs (solve_ivp over 10 s)')
+    ap.add_argument('--out', type=Path, default=OUT, help=f'JSON written (default {OUT.relative_to(ROOT)})')
     args = ap.parse_args(argv)
     import os
     from hcs_plant_sim import kernels
@@ -239,12 +240,12 @@ def main(argv=None):
         'targets': {'rtf_single': '>= 200', 'ga_pop50_30s_wall_s': '<= 1.0', 'batch64_60s_wall_s': '<= 1.0',
                     'solve_ivp_worst_share_of_range': '<= 0.01'},
         'kernels': kernel_status,
-        'scenario': sc.name, 'machine': _machine(),
+        'quick': bool(args.quick), 'scenario': sc.name, 'machine': _machine(),
         'load_average_1min': {'start': load0, 'end': os.getloadavg()[0]},
         'date_utc': _dt.datetime.now(_dt.timezone.utc).isoformat(timespec='seconds'),
     })
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(res, indent=2) + '\n')
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(res, indent=2) + '\n')
     rows = [
         ('rtf_single (1 kHz physics, sensors every 5 ms)', f"{res['rtf_single']:.0f} x real time", '>= 200'),
         ('rtf_single_5ms (5 ms physics)', f"{res['rtf_single_5ms']:.0f} x real time", ''),
@@ -272,7 +273,7 @@ def main(argv=None):
     print(f"{'figure':<{w}}  {'measured':<34}  target/ref")
     for r in rows:
         print(f'{r[0]:<{w}}  {r[1]:<34}  {r[2]}')
-    print(f'wrote {OUT}')
+    print(f'wrote {args.out}')
     return 0
 
 
