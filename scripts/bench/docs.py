@@ -393,8 +393,8 @@ def headline_rows(bench: dict[str, dict], stamps: dict[str, str]) -> list[list[s
     """The README's headline figures: one row each, beside a same-run baseline or target."""
     rows: list[list[str]] = []
 
-    def add(name: str, figure: str, value: str, base: str) -> None:
-        rows.append([figure, value, base, f'[{name}](docs/benchmarks.md#{name}): {stamps[name]}'])
+    def add(name: str, figure: str, value: str, base: str, stamp: str | None = None) -> None:
+        rows.append([figure, value, base, f'[{name}](docs/benchmarks.md#{name}): {stamp or stamps[name]}'])
 
     c = bench.get('control')
     if c:
@@ -411,7 +411,9 @@ def headline_rows(bench: dict[str, dict], stamps: dict[str, str]) -> list[list[s
                 add('control', f'compensation ratio, {scen}, realistic sensors, estimator + prediction',
                     num(get(s, 'realistic_estimator_prediction.compensation_ratio')),
                     f'ideal sensors {num(get(s, "ideal.compensation_ratio"))}; target >= '
-                    f'{num(get(c, f"sensors.targets.{scen}"))}')
+                    f'{num(get(c, f"sensors.targets.{scen}"))}',
+                    f'{str(get(c, "sensors.generated_utc"))[:10]}, {short_machine(get(c, "sensors") or {})} '
+                    '(sensors study)')
     lp = bench.get('loop')
     if lp:
         for topo in ('separate', 'single_process'):
