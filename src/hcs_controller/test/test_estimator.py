@@ -1,0 +1,117 @@
+"""Motion estimator (estimator.py): against the plant's ground truth on the batch core,
+bad input rejected and counted, outliers gated, validity and graceful degradation, and
+the law holding where the estimate is invalid."""
+import numpy as np
+import pytest
+
+from hcs_controller.estimator import REASONS, MotionEstimator
+from hcs_controller.law import HeaveControlLaw
+from hcs_plant_sim.plant import BatchPlant
+from hcs_plant_sim.scenario import load_scenario
+from hcs_plant_sim.sensor_models import SensorModels
+
+DT = 0.005
+
+
+def _open_loop(profile, steps=3000, scenario='jonswap_ss4', n=2):
+    """The plant on its brake (rope still): the estimate against the truth, RMS after 3 s."""
+    sc = load_scenario(scenario)
+    p = BatchPlant(None, sc, n=n, seed=list(range(n)), max_step_s=DT)
+    sm = SensorModels(profile, n, DT, list(range(n)), p.params['winch']['drum_radius_m'])
+    e = MotionEstimator(n)
+    err_rate, err_rel, true_rate = [], [], []
+    for i in range(steps):
+        s = p.sensors()
+        e.step(sm.apply(s), DT)
+        assert np.all(np.isfinite(e.relative_velocity_mps)) and np.all(np.isfinite(e.tip_deck_rate_mps))
+        if i > 600:
+            err_rate.append(e.tip_deck_rate_mps - s['tip_deck_rate_mps'])
+            err_rel.append(e.relative_velocity_mps - s['relative_velocity_mps'])
+            true_rate.append(s['tip_deck_rate_mps'])
+        p.step(0.0, DT)
+    rms = lambda a: float(np.sqrt(np.mean(np.square(a))))   # noqa: E731
+    return rms(err_rate), rms(err_rel), rms(true_rate), e
+
+
+def test_against_ground_truth_ideal_and_realistic():
+    r_i, rel_i, true, e_i = _open_loop('ideal')
+    r_r, rel_r, _, e_r = _open_loop('realistic')
+    print(f'\njonswap_ss4, rope braked, 15 s: tip-to-deck rate RMS {true:.3f} m/s; estimate RMS error '
+          f'ideal sensors {r_i:.4f} (relative velocity {rel_i:.4f}), realistic {r_r:.4f} ({rel_r:.4f}) m/s; '
+          f'counts {e_r.counts}')
+    assert r_i < 0.02 * true + 0.01
+    assert r_r < 0.1 * true                       # the MRU's wave-band error is 5 cm x 0.6 rad/s
+    assert e_r.counts['range_used'] > 0 and np.all(e_r.valid)
+    assert e_r.covariance.shape == (2, 3, 3) and np.all(e_r.rate_std_mps > 0)
+
+
+def _sens(n=1, **kw):
+    s = {'heave_rate_mps': np.zeros(n), 'heave_accel_mps2': np.zeros(n), 'pitch_rate_radps': np.zeros(n),
+         'roll_rate_radps': np.zeros(n), 'rope_speed_mps': np.zeros(n), 'rope_length_m': np.full(n, 20.0),
+         'tip_deck_range_m': np.full(n, 60.0)}
+    s.update({k: np.broadcast_to(np.asarray(v, float), (n,)).copy() for k, v in kw.items()})
+    return s
+
+
+def test_nan_and_out_of_range_inputs_are_rejected_and_counted():
+    e = MotionEstimator(2)
+    for i in range(100):
+        e.step(_sens(2, tip_deck_range_m=60.0 + 0.001 * i), DT)
+    e.step(_sens(2, heave_rate_mps=[np.nan, 1e6], rope_speed_mps=[np.inf, 0.0],
+                 tip_deck_range_m=[np.nan, -5.0]), DT)
+    assert e.counts['mru_rejected'] == 2 and e.counts['encoder_rejected'] == 1
+    assert e.counts['range_rejected'] == 1        # NaN is "no sample", -5 m is out of range
+    assert np.all(np.isfinite(e.relative_velocity_mps)) and np.all(e.valid)
+
+
+def test_outlier_gated_then_restart_on_a_persistent_jump():
+    e = MotionEstimator(1)
+    for i in range(200):
+        e.step(_sens(tip_deck_range_m=60.0 + 1e-4 * (i % 2)), DT)
+    before = e.tip_deck_rate_mps.copy()
+    e.step(_sens(tip_deck_range_m=62.0), DT)      # a 2 m spike (spray)
+    assert e.counts['range_gated'] == 1
+    assert abs(e.tip_deck_rate_mps[0] - before[0]) < 0.01
+    for i in range(12):                           # the range really moved: another target
+        e.step(_sens(tip_deck_range_m=62.0 + 1e-4 * (i % 2)), DT)
+    assert e.counts['reinitialised'] >= 1
+    for i in range(50):
+        e.step(_sens(tip_deck_range_m=62.0 + 1e-4 * (i % 2)), DT)
+    assert abs(e.x[0, 0] - 62.0) < 0.01 and e.valid[0]
+
+
+def test_lost_range_degrades_lost_mru_or_encoder_invalidates():
+    e = MotionEstimator(3, input_timeout_s=0.2)
+    for i in range(100):
+        e.step(_sens(3, tip_deck_range_m=60.0 + 0.001 * i), DT)
+    assert e.reason_names() == ['ok', 'ok', 'ok']
+    for i in range(60):                          # 0.3 s: range gone on 0, MRU on 1, encoder on 2
+        e.step(_sens(3, tip_deck_range_m=[np.nan, 60.0 + 0.001 * i, 60.0 + 0.001 * i],
+                     heave_rate_mps=[0.0, np.nan, 0.0], rope_speed_mps=[0.0, 0.0, np.nan]), DT)
+    assert e.reason_names() == ['range_lost', 'mru_lost', 'encoder_lost']
+    assert e.valid.tolist() == [True, False, False] and e.degraded[0]
+    assert np.all(np.isfinite(e.relative_velocity_mps)) and np.all(e.relative_velocity_mps[1:] == 0.0)
+    assert REASONS[0] == 'ok'
+
+
+def test_law_holds_where_the_estimate_is_invalid():
+    law = HeaveControlLaw({'measurement_source': 'estimator', 'setpoint_mps': 0.0}, n=2)
+    for i in range(40):
+        law.step(_sens(2, tip_deck_range_m=60.0 + 0.001 * i), DT, 'COMPENSATING')
+    bad = _sens(2, heave_rate_mps=[0.0, np.nan])
+    for i in range(120):                         # past estimator_input_timeout_s (0.5 s)
+        out = law.step(bad, DT, 'COMPENSATING')
+    assert np.all(np.isfinite(out))
+    assert law.estimator.reason_names()[1] == 'mru_lost'
+    assert law.nonfinite.tolist() == [False, True] and out[1] == 0.0
+
+
+def test_prediction_leads_the_rate_by_the_horizon():
+    e = MotionEstimator(1, horizon_s=0.05)
+    w = 1.0
+    for i in range(2000):
+        t = i * DT
+        e.step(_sens(heave_rate_mps=np.sin(w * t), heave_accel_mps2=w * np.cos(w * t),
+                     tip_deck_range_m=60.0 - np.cos(w * t) / w), DT)
+    t = 1999 * DT
+    assert e.tip_deck_rate_predicted_mps[0] == pytest.approx(np.sin(w * (t + 0.05)), abs=0.02)
