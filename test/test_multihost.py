@@ -1,7 +1,7 @@
 """The hcs graph split across three test hosts (network namespaces, hcs_sim_tools.netns_rig):
 A controller + drivers, B plant + CAN server, C tuner + recorder; DDS on the rig subnet
 only (profiles derived from config/fastdds_vessel.xml). Failures across hosts: host C's
-link cut and restored, then A cut from B. Needs root (ip netns). Opt-in (4-6 min here,
+link cut and restored, then A cut from B. Needs root (ip netns). Opt-in (2-6 min here,
 beyond the default suite's budget): ./scripts/multihost.sh, or HCS_MULTIHOST=1 python -m
 pytest -q -s test/test_multihost.py."""
 from __future__ import annotations
