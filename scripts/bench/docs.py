@@ -317,19 +317,33 @@ def loop_section(d: dict) -> list[str]:
     return lines
 
 
+def target_text(target, unit: str) -> str:
+    """A target as the bench file states it: a number (an upper bound) or a text such as
+    '>= 200' (the comparison spelt out)."""
+    if target is None:
+        return ''
+    if isinstance(target, str):
+        return f'target {target}{unit}'
+    return f'target <= {num(target)}{unit}'
+
+
 def plant_section(d: dict) -> list[str]:
     t = d.get('targets') or {}
     rows = []
-    spec = [('rtf_single', 'real-time factor, one plant, 5 ms steps', 'x', ''),
-            ('rtf_single_1khz', 'real-time factor, one plant, 1 kHz node sub-steps', 'x', '>= 1'),
+    spec = [('rtf_single', 'real-time factor, one plant, 1 kHz physics steps', 'x', None),
+            ('rtf_single_5ms', 'real-time factor, one plant, 5 ms physics steps', 'x', ''),
+            ('rtf_node_1khz', 'real-time factor, the node pattern (step + sensors every 1 ms)', 'x', ''),
             ('ga_pop50_30s_wall_s', 'population 50 x 30 s, wall', ' s', None),
             ('ga_pop50_30s_wall_s_controller_law', 'population 50 x 30 s with the controller law, wall', ' s',
              None),
             ('batch64_60s_wall_s', 'batch of 64 plants x 60 s, wall', ' s', None),
+            ('batch64_60s_wall_s_sea_per_plant', 'batch of 64 plants x 60 s, a sea per plant, wall', ' s', ''),
+            ('solve_ivp_worst_share_of_range', 'worst state deviation from solve_ivp (Radau), share of range',
+             '', None),
             ('solve_ivp_ratio', 'speed vs scipy solve_ivp (Radau, same run)', 'x', '')]
     for key, label, unit, target in spec:
         if key in d:
-            tgt = target if target is not None else (f'<= {num(t[key])} s' if key in t else '')
+            tgt = target if target is not None else target_text(t.get(key), unit)
             rows.append([label, f'{num(d[key])}{unit}', tgt])
     dev = d.get('solve_ivp_max_deviation')
     if isinstance(dev, dict):
@@ -435,11 +449,13 @@ def headline_rows(bench: dict[str, dict], stamps: dict[str, str]) -> list[list[s
                 f'target <= {num(get(g, "throughput.target_wall_s"))} s')
     p = bench.get('plant')
     if p:
-        if 'rtf_single_1khz' in p:
-            add('plant', 'plant real-time factor at 1 kHz', f'{num(p["rtf_single_1khz"])}x', 'target >= 1')
+        if 'rtf_single' in p:
+            add('plant', 'plant real-time factor, 1 kHz physics', f'{num(p["rtf_single"])}x',
+                target_text(get(p, 'targets.rtf_single'), 'x'))
         if 'batch64_60s_wall_s' in p:
             add('plant', 'batch of 64 plants x 60 s, wall', f'{num(p["batch64_60s_wall_s"])} s',
-                f'target <= {num(get(p, "targets.batch64_60s_wall_s"))} s')
+                f'numpy-multiply baseline {num(get(p, "baseline_numpy_mul64_ns.mean"))} ns; '
+                + target_text(get(p, 'targets.batch64_60s_wall_s'), ' s'))
     r = bench.get('record')
     if r and 'msgs_per_s' in r:
         add('record', 'recorder throughput', f'{num(r["msgs_per_s"])} msgs/s, {num(r.get("drops"))} drops',
