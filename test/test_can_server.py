@@ -16,6 +16,7 @@ import pytest
 
 from hcs_can.bus import open_bus
 from hcs_sim_tools.graph import Graph, free_port, ros_env, wait_for
+from hcs_sim_tools import http_probe
 
 pytestmark = pytest.mark.graph
 
@@ -102,16 +103,7 @@ def test_server_binds_loopback_for_every_spelling(tmp_path, host_args):
 
 def _http_get(port, raw_path):
     """(status, body) of a raw GET (the path is sent as given, not normalised)."""
-    with socket.create_connection(('127.0.0.1', port), timeout=10) as s:
-        s.sendall(f'GET {raw_path} HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n'.encode())
-        data = b''
-        while True:
-            chunk = s.recv(65536)
-            if not chunk:
-                break
-            data += chunk
-    head, _, body = data.partition(b'\r\n\r\n')
-    return int(head.split()[1]), body
+    return http_probe.get(port, raw_path)
 
 
 def _traversal_paths(secret):

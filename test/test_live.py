@@ -38,6 +38,7 @@ from websockets.asyncio.client import connect  # noqa: E402
 from hcs_sim_tools.graph import Graph, free_port, start_graph, wait_for  # noqa: E402
 from hcs_sim_tools.graph_spec import hcs_graph  # noqa: E402
 from hcs_sim_tools.probe import Probe  # noqa: E402
+from hcs_sim_tools import http_probe
 
 ROOT = Path(__file__).resolve().parents[1]
 SUBPROTOCOL = 'foxglove.websocket.v1'
@@ -277,16 +278,7 @@ def test_loop_with_and_without_a_connected_client(live):
 # ---------------------------------------------------------------- the operator page
 def http(port: int, raw: bytes, timeout_s: float = 5.0) -> tuple[int, bytes]:
     """One raw HTTP request (the path exactly as written, no client-side normalising)."""
-    with socket.create_connection(('127.0.0.1', port), timeout=timeout_s) as s:
-        s.sendall(raw)
-        data = b''
-        while True:
-            chunk = s.recv(65536)
-            if not chunk:
-                break
-            data += chunk
-    head, _, body = data.partition(b'\r\n\r\n')
-    return int(head.split()[1]), body
+    return http_probe.raw_request(port, raw, timeout_s)
 
 
 def get(port: int, path: str, host: str | None = None) -> tuple[int, bytes]:

@@ -31,10 +31,8 @@ class WriteQueue:
         self._lock = threading.Lock()        # BagWriter access
         self._stop = False
         self._deadline = None
-        self.enqueued = 0
-        self.dropped_queue_full = 0
-        self.not_written = 0
-        self.left_at_stop = 0
+        # each starts at 0
+        self.enqueued = self.dropped_queue_full = self.not_written = self.left_at_stop = 0
         self.max_depth = 0
         self.error = ''
         self.errors = 0

@@ -73,11 +73,8 @@ class SupervisedBus:
         self._backoff = reconnect_backoff_s
         self._max_backoff = max_backoff_s
         self._next_attempt = 0.0
-        self.rx = 0
-        self.tx = 0
-        self.tx_failed = 0
-        self.bus_errors = 0
-        self.reconnects = 0
+        # each starts at 0
+        self.rx = self.tx = self.tx_failed = self.bus_errors = self.reconnects = 0
         self.last_error = ''
         self._ensure_open()
 

@@ -63,13 +63,9 @@ class ServoCommandCore:
         self._last_resend_t = -math.inf
         self._last_estop_t = float(t0_s)
         self.tripped = False
-        self.commands = 0
-        self.non_finite = 0
-        self.clamped = 0
-        self.unknown_mode = 0
-        self.forced_zero = 0
-        self.watchdog_trips = 0
-        self.watchdog_frames = 0
+        # each starts at 0
+        self.commands = self.non_finite = self.clamped = self.unknown_mode = self.forced_zero = 0
+        self.watchdog_trips = self.watchdog_frames = 0
         self.last_spool = 0.0
         self.last_mode = 'IDLE'
         self.last_release = False
@@ -79,17 +75,15 @@ class ServoCommandCore:
         self.estop_overrides = 0
         # authority
         self.token: int | None = None
-        self.sequence = 0
-        self.reset_count = 0
-        self.authority_changes = 0
+        # each starts at 0
+        self.sequence = self.reset_count = self.authority_changes = 0
         self.refused = collections.Counter()
         self._resets_seen: dict[int, int] = {}   # token -> its last reset_count
         self.last_refusal = ''
         # latch
         self.latched = ''            # first cause of the latched trip; '' = none
-        self.latches = 0
-        self.latched_overrides = 0
-        self.resets = 0
+        # each starts at 0
+        self.latches = self.latched_overrides = self.resets = 0
 
     # -- latch ---------------------------------------------------------------
     def _latch(self, cause: str) -> None:

@@ -61,13 +61,9 @@ class WinchAssembler:
         self._enc: tuple[int, Decoded] | None = None
         self._press: tuple[int, Decoded] | None = None
         self._range: tuple[int, Decoded] | None = None
-        self.samples = 0
-        self.range_valid_samples = 0
-        self.incomplete_dropped = 0
-        self.invalid_samples = 0
-        self.stale_samples = 0
-        self.status_samples = 0
-        self.estops = 0
+        # each starts at 0
+        self.samples = self.range_valid_samples = self.incomplete_dropped = self.invalid_samples = 0
+        self.stale_samples = self.status_samples = self.estops = 0
 
     def reset(self):
         self._enc = self._press = self._range = None

@@ -113,10 +113,8 @@ class PlantSimNode(Node):
         self._next_truth = 0.0
         self.overruns = 0
         self.skipped_s = 0.0
-        self.steps = 0
-        self.frames_sent = 0
-        self.frames_failed = 0
-        self.encode_errors = 0
+        # each starts at 0
+        self.steps = self.frames_sent = self.frames_failed = self.encode_errors = 0
         self.fault = ''
         self.max_lag_s = 0.0
         self._stop = threading.Event()
