@@ -136,10 +136,23 @@ def test_a_malformed_params_file_is_one_error_naming_file_and_key(tmp_path, text
     assert '\n' not in str(e.value)
 
 
+# the data files of config/ that are not node parameter files, each with its own loader
+DATA_FILES = ('plant.yaml', 'can_server.yaml', 'sensors.yaml')
+
+
 def test_every_shipped_params_file_is_well_formed():
     from hcs_common.paths import config_dir
-    files = [f for f in sorted(config_dir().glob('*.yaml'))
-             if f.name not in ('plant.yaml', 'can_server.yaml')]
+    files = [f for f in sorted(config_dir().glob('*.yaml')) if f.name not in DATA_FILES]
     assert len(files) >= 10
     for f in files:
         assert load_params_file(f), f
+
+
+def test_the_data_files_load_with_their_own_loaders():
+    from hcs_common.paths import config_dir
+    from hcs_plant_sim.params import load_plant_params
+    from hcs_plant_sim.sensor_models import load_profiles
+    assert {f.name for f in config_dir().glob('*.yaml')} >= set(DATA_FILES)
+    assert load_plant_params()
+    assert load_profiles()
+    assert load_yaml(config_dir() / 'can_server.yaml')
