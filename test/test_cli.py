@@ -4,6 +4,7 @@ installed console script in its own process on the graph's ROS_DOMAIN_ID, as a u
 runs it after `. scripts/env.sh`. Recordings are read back with rosbags."""
 from __future__ import annotations
 
+import json
 import re
 import subprocess
 import time
@@ -172,6 +173,12 @@ def test_bag_record_then_info_matches_an_independent_reader(graph, tmp_path):
     s, ns = divmod(start_ns, 1_000_000_000)
     assert f'({s}.{ns:09d})' in res.stdout
     assert hcs(graph, 'bag', 'record', STATUS, '-o', out).returncode == 2   # never overwritten
+    # and the run's summary.json (hcs bag report) counts the same messages per topic
+    rep = hcs(graph, 'bag', 'report', mcap, '--out', tmp_path / 'report', '--no-png', '--no-html')
+    assert rep.returncode == 0, rep.stderr
+    summary = json.loads((tmp_path / 'report' / 'summary.json').read_text())
+    assert {t: n for t, (_, n) in counts.items()} == \
+        {t: n for t, n in summary['message_counts'].items() if n}, summary['message_counts']
 
 
 def test_unknown_names_exit_2_with_one_line(graph):

@@ -169,7 +169,7 @@ class FoxgloveBridge(Node):
                 self.subscribed.add(cid)
                 self.get_logger().info(f'subscribed to {topic} (raw, best effort)')
 
-    def _on_message(self, topic, data, _source_ns, receive_ns):
+    def _on_message(self, topic, data, _source_ns, receive_ns, _sequence=None):
         """Receive thread: to the clients as it came; the status also to the page."""
         self.forwarded += 1
         self.server.publish(self.channel_of[topic], receive_ns, data)
