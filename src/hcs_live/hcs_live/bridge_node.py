@@ -31,7 +31,7 @@ from hcs_bag.raw_receiver import RawReceiver
 from hcs_bag.schema import SchemaError, TypeName, schema_text
 from hcs_bag.topic_filter import TopicFilter
 from hcs_bag.typesupport import get_message
-from hcs_common.ros_helpers import (EXECUTOR, OK, WARN, DiagnosticsPublisher, declare_parameters,
+from hcs_common.ros_helpers import (ERROR, EXECUTOR, OK, WARN, DiagnosticsPublisher, declare_parameters,
                                     diag_status, param, parameter_counters, run_nodes)
 from hcs_msgs.msg import ControllerStatus
 from hcs_msgs.srv import SetMode
@@ -207,7 +207,10 @@ class FoxgloveBridge(Node):
         s = self.server.stats()
         dropped_clients = (s['clients_dropped_garbage'] + s['clients_dropped_idle']
                            + s['clients_dropped_oversize'] + s['clients_refused_full'])
-        if s['messages_dropped_slow_client'] or dropped_clients:
+        if self.rx.errors:
+            # a message the bridge could not handle: loud, with the last reason
+            level, msg = ERROR, f'{self.rx.errors} messages failed in the receive path: {self.rx.last_error}'
+        elif s['messages_dropped_slow_client'] or dropped_clients:
             level = WARN
             msg = (f'{s["clients"]} clients; {s["messages_dropped_slow_client"]} messages dropped '
                    f'for slow clients, {dropped_clients} clients closed')
@@ -216,6 +219,7 @@ class FoxgloveBridge(Node):
         values = {'url': self.url, 'port': self.server.port, 'topics_offered': len(self.channel_of),
                   'topics_subscribed': len(self.subscribed), 'forwarded': self.forwarded,
                   'receive_lost_events': self.rx.lost, 'receive_errors': self.rx.errors,
+                  'last_receive_error': self.rx.last_error,
                   'last_garbage': self.server.last_garbage, **s, **parameter_counters(self)}
         if self.page:
             values.update({'page_url': self.page_url, 'page_port': self.page.port,
