@@ -3,9 +3,9 @@
 #
 # SCHED_FIFO priority of the server's threads, as the control path (0 = time-shared). It
 # carries every frame between the devices and the drivers. The simulated plant (the device
-# side) runs SCHED_FIFO 40 (config/plant_sim.yaml): with a FIFO server and a time-shared
-# plant the plant stalled ~0.3 s once compensation started (measured on this 2-core
-# machine); with a time-shared server a busy machine delayed frames past the watchdogs.
+# side) runs SCHED_FIFO 40 (config/plant_sim.yaml): a FIFO server beside a time-shared
+# plant starves the plant, and a time-shared server lets a busy machine delay frames past
+# the watchdogs (docs/design/scheduling.md).
 realtime_priority: 50
 # GIL switch interval of the server process (Python's default: 5 ms). The server runs two
 # threads per client; a frame whose thread waits for the GIL waits up to this per hop.
@@ -17,8 +17,7 @@ gil_switch_interval_s: 0.0002
 bus_interface: filtered_virtual
 # Write each frame to the receiving clients' sockets from the thread that read it from
 # the sender (hcs_can.sim.direct_delivery) instead of queueing it for the receiver's
-# own server thread: one thread hand-off less per frame. Raw round trip through the
-# server on this machine: queued p50 0.68 / p99 1.46 ms, direct p50 0.47 / p99 1.03 ms.
+# own server thread: one thread hand-off less per frame (docs/design/can-relay-latency.md).
 # A receiver that stops reading loses frames (counted in the server log), it never
 # blocks the sender. Needs bus_interface filtered_virtual.
 direct_delivery: true
