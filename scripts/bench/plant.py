@@ -32,11 +32,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from hcs_plant_sim.closed_loop import run_closed_loop
 from hcs_plant_sim.plant import DEFAULT_MAX_STEP_S, BatchPlant
-from hcs_plant_sim.reference import make_rhs, set_state_vector, state_vector
+from hcs_plant_sim.reference import kernel_states, radau_states
 from hcs_plant_sim.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -110,35 +109,16 @@ STATE_NAMES = ('payload_x_m', 'payload_y_m', 'payload_z_m', 'payload_vx_mps', 'p
 def ivp_compare(sc, dur, steps=(DEFAULT_MAX_STEP_S, 0.005), seg=0.05):
     """Radau on reference.py's ODE against the kernel at each step in `steps`; returns
     (wall of Radau, {step: wall of ours}, {step: {state: max |dev| / range}}, ranges)."""
-    n_seg = int(round(dur / seg))
-    ref = BatchPlant(None, sc, n=1)
-    ref.set_brake(False)
-    y = state_vector(ref)
-    rhs = make_rhs(ref)
-    a_ref = [y]
-    scale = np.abs(y) + 1e-3
     t0 = time.perf_counter()
-    for i in range(n_seg):
-        c = command(i * seg)
-        sol = solve_ivp(lambda t, yy: rhs(t, yy, c), (i * seg, (i + 1) * seg), y, method='Radau',
-                        rtol=1e-8, atol=1e-9 * scale)
-        y = sol.y[:, -1]
-        a_ref.append(y)
+    a_ref, _ = radau_states(sc, dur, command, seg)
     wall_ref = time.perf_counter() - t0
-    set_state_vector(ref, y, n_seg * seg)
-    a_ref = np.array(a_ref)
     rng = np.ptp(a_ref, axis=0)
     walls, shares = {}, {}
     for h in steps:
-        ours = BatchPlant(None, sc, n=1, max_step_s=h)
-        ours.set_brake(False)
-        a_ours = [state_vector(ours)]
         t0 = time.perf_counter()
-        for i in range(n_seg):
-            ours.step(command(i * seg), seg)
-            a_ours.append(state_vector(ours))
+        a_ours = kernel_states(sc, dur, command, h, seg)
         walls[h] = time.perf_counter() - t0
-        dev = np.max(np.abs(np.array(a_ours) - a_ref), axis=0)
+        dev = np.max(np.abs(a_ours - a_ref), axis=0)
         shares[h] = {k: float(d / r) if r > 0 else 0.0 for k, d, r in zip(STATE_NAMES, dev, rng)}
     return wall_ref, walls, shares, dict(zip(STATE_NAMES, rng.tolist()))
 

@@ -48,10 +48,7 @@ def service_list(args) -> int:
 
 def service_call(args) -> int:
     name = absolute(args.service)
-    try:
-        values = msg_yaml.parse_yaml_values(args.values, 'request')
-    except ValueError as exc:
-        raise Usage(str(exc)) from None
+    values = msg_yaml.parse_argument(args.values, 'request')
     srv = service_class(args.service_type)
     try:
         request = msg_yaml.set_fields(srv.Request(), values)

@@ -263,3 +263,13 @@ def parse_yaml_values(text: str, what: str):
     if not isinstance(values, dict):
         raise ValueError(f"{what}: expected a YAML mapping like \"{{field: value}}\", got {text!r}")
     return values
+
+
+def parse_argument(text: str, what: str):
+    """parse_yaml_values for a command-line argument: a malformed value is a usage error
+    (one line naming `what`, exit 2)."""
+    from hcs_cli.errors import Usage
+    try:
+        return parse_yaml_values(text, what)
+    except ValueError as exc:
+        raise Usage(str(exc)) from None

@@ -130,10 +130,7 @@ def info(args) -> int:
 
 def pub(args) -> int:
     topic = absolute(args.topic)
-    try:
-        values = msg_yaml.parse_yaml_values(args.values, 'values')
-    except ValueError as exc:
-        raise Usage(str(exc)) from None
+    values = msg_yaml.parse_argument(args.values, 'values')
     times = 1 if args.once else args.times
     wait = args.wait_matching_subscriptions
     if wait is None:

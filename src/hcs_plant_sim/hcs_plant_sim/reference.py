@@ -38,3 +38,42 @@ def make_rhs(plant):
         kn.plant_rhs(float(t), np.ascontiguousarray(y, dtype=float), float(cmd), cf, om, ph, coef, c0, cols, dy)
         return dy
     return rhs
+
+
+def radau_states(scenario, duration_s: float, command, segment_s: float = 0.05):
+    """The reference run: Radau (rtol 1e-8) on make_rhs's ODE of one plant of `scenario`,
+    brake released, the spool command `command(t_s)` held over each segment. Returns the
+    state vectors at every segment boundary, shape (n_segments + 1, 12), and the plant
+    (its state set to the last one)."""
+    from scipy.integrate import solve_ivp
+    from hcs_plant_sim.plant import BatchPlant
+    plant = BatchPlant(None, scenario, n=1)
+    plant.set_brake(False)
+    y = state_vector(plant)
+    rhs = make_rhs(plant)
+    out = [y]
+    scale = np.abs(y) + 1e-3
+    n_seg = int(round(duration_s / segment_s))
+    for i in range(n_seg):
+        c = command(i * segment_s)
+        sol = solve_ivp(lambda t, yy: rhs(t, yy, c), (i * segment_s, (i + 1) * segment_s), y,
+                        method='Radau', rtol=1e-8, atol=1e-9 * scale)
+        if not sol.success:
+            raise RuntimeError(f'reference integration failed at t = {i * segment_s:.2f} s: {sol.message}')
+        y = sol.y[:, -1]
+        out.append(y)
+    set_state_vector(plant, y, n_seg * segment_s)
+    return np.array(out), plant
+
+
+def kernel_states(scenario, duration_s: float, command, step_s: float, segment_s: float = 0.05):
+    """The same run on the compiled kernel at physics step `step_s`: state vectors at every
+    segment boundary, shape (n_segments + 1, 12)."""
+    from hcs_plant_sim.plant import BatchPlant
+    plant = BatchPlant(None, scenario, n=1, max_step_s=step_s)
+    plant.set_brake(False)
+    out = [state_vector(plant)]
+    for i in range(int(round(duration_s / segment_s))):
+        plant.step(command(i * segment_s), segment_s)
+        out.append(state_vector(plant))
+    return np.array(out)

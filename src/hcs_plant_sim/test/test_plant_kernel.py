@@ -6,12 +6,11 @@ truth of a subset of fields equals the full truth; a NaN state propagates (the n
 reports FAULT on it); a kernel that fails to compile is named."""
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from hcs_plant_sim import kernels as kn
 from hcs_plant_sim.closed_loop import run_closed_loop
 from hcs_plant_sim.plant import TRUTH_KEYS, BatchPlant
-from hcs_plant_sim.reference import make_rhs, state_vector
+from hcs_plant_sim.reference import kernel_states, radau_states
 from hcs_plant_sim.scenario import load_scenario
 
 _SEG = 0.05
@@ -22,30 +21,11 @@ def _command(t):
 
 
 def _radau(sc, duration):
-    ref = BatchPlant(None, sc, n=1)
-    ref.set_brake(False)
-    y = state_vector(ref)
-    rhs = make_rhs(ref)
-    out = [y]
-    scale = np.abs(y) + 1e-3
-    for i in range(int(round(duration / _SEG))):
-        c = _command(i * _SEG)
-        sol = solve_ivp(lambda t, yy: rhs(t, yy, c), (i * _SEG, (i + 1) * _SEG), y, method='Radau',
-                        rtol=1e-8, atol=1e-9 * scale)
-        assert sol.success
-        y = sol.y[:, -1]
-        out.append(y)
-    return np.array(out)
+    return radau_states(sc, duration, _command, _SEG)[0]
 
 
 def _ours(sc, duration, h):
-    pl = BatchPlant(None, sc, n=1, max_step_s=h)
-    pl.set_brake(False)
-    out = [state_vector(pl)]
-    for i in range(int(round(duration / _SEG))):
-        pl.step(_command(i * _SEG), _SEG)
-        out.append(state_vector(pl))
-    return np.array(out)
+    return kernel_states(sc, duration, _command, h, _SEG)
 
 
 def test_kernel_matches_radau_and_converges_at_second_order():
