@@ -38,6 +38,10 @@ from hcs_bag.playback import controller_evidence, due_wall_ns, is_actuator_topic
 from hcs_bag.topic_filter import TopicFilter
 from hcs_bag.typesupport import get_message
 
+# Fast DDS participants announce themselves every 3 s (its default lease announcement):
+# a controller started before the player is on the graph within that
+ACTUATOR_DISCOVERY_S = 3.5
+
 PARAMS = [
     param('input', 'string', 'MCAP file to play'),
     param('rate', 'double', 'playback speed factor (2 = twice as fast)', min=0.01, max=1000.0),
@@ -163,7 +167,12 @@ class Player(Node):
         p = self.params
         if p['wait_for_subscribers_s'] > 0:
             self._wait_subscribers()
-        t_end = time.monotonic() + p['start_delay_s']
+        pause_s = p['start_delay_s']
+        if self.actuator_pubs:
+            # before actuator topics go out, every participant already running must have been
+            # seen: wait at least one DDS participant announcement period
+            pause_s = max(pause_s, ACTUATOR_DISCOVERY_S)
+        t_end = time.monotonic() + pause_s
         while rclpy.ok() and time.monotonic() < t_end:
             rclpy.spin_once(self, timeout_sec=0.02)
         self.controller_check()   # after the discovery pause, before the first message
