@@ -58,6 +58,10 @@ def graph_spec(plant_params: dict):
                      overrides={'controller': CONTROLLER_PARAMS, 'plant_sim': plant_params})
 
 
+# the amplifier reports its brake engaged within this of the first safe command (two of
+# its status periods and the emulated brake's own delay, with margin for a loaded machine)
+AMP_BRAKE_BOUND_S = 0.3
+
 class Rig(DeviceRig):
     """DeviceRig over the plant graph: the devices are the E-stop panel only; the
     recorder keeps SERVO_CMD and the amplifier's SERVO_STATUS."""
@@ -146,8 +150,17 @@ class Rig(DeviceRig):
         bad = [(round(t - since, 3), d.signals) for t, d in frames
                if d.signals['Servo_BrakeRelease'] or d.signals['Servo_SpoolCommand'] != 0.0]
         assert not bad, f'{what}: released / non-zero frames {bad[:3]}'
-        amp = [d for t, d in self.amp(since) if until is None or t <= until]
-        assert amp and all(d.signals['ServoSt_BrakeEngaged'] == 1 for d in amp), what
+        # the amplifier's status frames: a frame sent just before it took the first safe
+        # command still shows the old state, so the brake must be reported engaged within
+        # AMP_BRAKE_BOUND_S of `since` and in every status from then on
+        amp = [(t, d) for t, d in self.amp(since) if until is None or t <= until]
+        assert amp, f'{what}: no SERVO_STATUS frames'
+        engaged_t = next((t for t, d in amp if d.signals['ServoSt_BrakeEngaged'] == 1), None)
+        assert engaged_t is not None and engaged_t - since <= AMP_BRAKE_BOUND_S, \
+            (what, 'brake not reported engaged', [(round(t - since, 3), d.signals) for t, d in amp[:3]])
+        released = [round(t - since, 3) for t, d in amp
+                    if t >= engaged_t and d.signals['ServoSt_BrakeEngaged'] != 1]
+        assert not released, (what, 'brake reported released again at', released[:5])
 
     def driver(self, key: str, default=-1):
         return self.probe.diag_int('servo_driver: CAN', key, default)
