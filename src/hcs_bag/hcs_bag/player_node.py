@@ -167,14 +167,17 @@ class Player(Node):
         p = self.params
         if p['wait_for_subscribers_s'] > 0:
             self._wait_subscribers()
-        pause_s = p['start_delay_s']
-        if self.actuator_pubs:
-            # before actuator topics go out, every participant already running must have been
-            # seen: wait at least one DDS participant announcement period
-            pause_s = max(pause_s, ACTUATOR_DISCOVERY_S)
-        t_end = time.monotonic() + pause_s
+        t_end = time.monotonic() + p['start_delay_s']
         while rclpy.ok() and time.monotonic() < t_end:
             rclpy.spin_once(self, timeout_sec=0.02)
+        if self.actuator_pubs:
+            # before actuator topics go out, every participant already running must have been
+            # seen: wait out at least one DDS participant announcement period. Discovery runs
+            # in the middleware's own threads, so this waits without taking callbacks (the
+            # player's own /diagnostics would otherwise go out among the bag's)
+            rest_s = ACTUATOR_DISCOVERY_S - p['start_delay_s']
+            if rest_s > 0:
+                time.sleep(rest_s)
         self.controller_check()   # after the discovery pause, before the first message
         rate = p['rate']
         clock_step = int(1e9 / p['clock_rate_hz'])   # wall ns between clock messages
