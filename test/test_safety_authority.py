@@ -270,9 +270,11 @@ def test_rogue_estop_publisher_releases_nothing(rig):
             time.sleep(0.1)
         assert rig.mode() == 'STOP'
         rig.assert_held(t_safe, 'E-stop pressed, rogue releasing')
+        # the counter reaches /diagnostics with the controller's next report
+        Probe.wait(lambda: rig.probe.diag_int('controller', 'estop_releases_held', 0) > 0, 10.0,
+                   'held "released" messages counted on /diagnostics')
         held = rig.probe.diag_int('controller', 'estop_releases_held', 0)
         print(f'rogue E-stop publisher: {held} "released" messages held, RESET refused')
-        assert held > 0
     finally:
         stop.set()
         th.join(2.0)
