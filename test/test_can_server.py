@@ -129,7 +129,8 @@ def test_http_port_serves_no_files(tmp_path):
     # python-can-remote's own server, unguarded and on 127.0.0.1 in this process: the
     # first request reads the file (what the guard is for)
     from can_remote.server import RemoteServer
-    plain = RemoteServer('127.0.0.1', 0, channel='plain', bustype='virtual')
+    plain = RemoteServer(host='127.0.0.1', port=0, channel='plain', bustype='virtual')
+    assert plain.server_address[0] == '127.0.0.1'   # its default host is 0.0.0.0: never here
     t = threading.Thread(target=plain.serve_forever, daemon=True)
     t.start()
     try:
